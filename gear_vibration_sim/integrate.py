@@ -17,9 +17,9 @@ and the tests compare both).
   GIL): the fleet's tick (``ros.fleet``).
 * :func:`simulate` -- a run of given duration as a :class:`SimulationResult`.
 * :func:`run_batch` -- many parameter vectors at once (threads over runs, all cores), the
-  dimensionless state recorded every ``steps_per_record`` steps: with
-  ``dt = (2π/Ω)/steps_per_period`` and ``steps_per_record = steps_per_period`` the records are
-  the Poincaré section (one point per forcing period). :func:`run_steps` (the state and
+  dimensionless state recorded every ``steps_per_record`` steps: with the step and the steps
+  of :class:`Forcing` the records are the Poincaré section (one point per forcing period, the
+  tables' period). :func:`run_steps` (the state and
   optional tangent rows, in place) is the kernel it shares with ``analysis.lyapunov``, and
   :func:`batch_inputs` the checks and copies of their arguments.
 """
@@ -30,7 +30,7 @@ import functools
 import itertools
 import math
 import os
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
@@ -378,6 +378,43 @@ def steps_per_period(period: np.ndarray | float, base: int, max_step: float) -> 
     return (int(base) * 2 ** doublings).astype(np.int64)
 
 
+@dataclass(frozen=True)
+class Forcing:
+    """The forcing period of systems and its RK4 steps, one entry per system (τ units).
+
+    A system's forcing period is the period of its kernel tables, ``System.table_cycles`` mesh
+    periods 2π/Ω: one mesh period with identical teeth (the paper's T), a revolution of the
+    gear with per-tooth content (z1 or z2 mesh periods) or the hunting period lcm(z1, z2) when
+    both have some. Its stroboscopic (Poincaré) section and its period-n motion count these
+    periods. Each mesh period gets :func:`steps_per_period` steps, as finely with per-tooth
+    content as without.
+    """
+
+    cycles: np.ndarray
+    """(m,) int: mesh periods per forcing period."""
+    steps: np.ndarray
+    """(m,) int: RK4 steps per forcing period."""
+    dt: np.ndarray
+    """(m,) RK4 step in τ."""
+
+    @classmethod
+    def of(cls, systems: Sequence[System], base: int, max_step: float) -> Forcing:
+        """Forcing periods of ``systems`` with ``base`` steps per mesh period, refined to at
+        most ``max_step`` (:func:`steps_per_period`); Ω > 0 is the caller's check.
+        """
+        cycles = np.array([s.table_cycles for s in systems], dtype=np.int64)
+        mesh_period = 2.0 * math.pi / np.array([s.excitation_frequency for s in systems])
+        per_mesh = steps_per_period(mesh_period, base, max_step)
+        return cls(cycles=cycles, steps=per_mesh * cycles, dt=mesh_period / per_mesh)
+
+    def periods(self, mesh_periods: int) -> np.ndarray:
+        """(m,) the fewest whole forcing periods spanning ``mesh_periods`` mesh periods: how
+        a transient or an averaging time given in mesh periods (the physical time that matters
+        to them) ends on the section's phase.
+        """
+        return -(-int(mesh_periods) // self.cycles)
+
+
 def run_batch(states: np.ndarray, params: np.ndarray, tables: np.ndarray,
               dt: float | np.ndarray, n_transient_steps: int, n_record: int,
               steps_per_record: int, breaks: np.ndarray | None = None) -> np.ndarray:
@@ -387,8 +424,8 @@ def run_batch(states: np.ndarray, params: np.ndarray, tables: np.ndarray,
     run makes ``n_transient_steps`` unrecorded steps, then ``n_record`` times
     ``steps_per_record`` steps, recording the state after each. Returns (m, n_record, 7); a run
     whose state turns non-finite or diverges is NaN from there on. For a Poincaré section use
-    ``dt = (2π/Ω)/steps_per_period`` and ``steps_per_record = steps_per_period``: the phase then
-    advances by exactly one cycle between records.
+    :class:`Forcing`'s ``dt`` and ``steps_per_record = steps``: the phase then advances by
+    exactly one forcing period between records.
     """
     for name, count in (("n_transient_steps", n_transient_steps), ("n_record", n_record),
                         ("steps_per_record", steps_per_record)):
@@ -781,6 +818,6 @@ def simulate(cfg: Mapping[str, Any], duration_s: float) -> SimulationResult:
     return SimulationResult(data[:, 0].copy(), data, CHANNELS, dict(cfg))
 
 
-__all__ = ["CHANNELS", "STATE_CHANNELS", "BatchInputs", "PreparedUpdate", "SimulationResult",
-           "Stepper", "advance_all", "batch_inputs", "run_batch", "selected_channels",
-           "settling_time_s", "simulate", "steps_per_period"]
+__all__ = ["CHANNELS", "STATE_CHANNELS", "BatchInputs", "Forcing", "PreparedUpdate",
+           "SimulationResult", "Stepper", "advance_all", "batch_inputs", "run_batch",
+           "selected_channels", "settling_time_s", "simulate", "steps_per_period"]

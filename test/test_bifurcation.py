@@ -19,6 +19,7 @@ from gear_vibration_sim import model, params
 from gear_vibration_sim.analysis.bifurcation import SweepSettings, sweep, sweep_systems
 from gear_vibration_sim.analysis.signals import detect_period, zero_one_test
 from gear_vibration_sim.errors import ParameterError
+from gear_vibration_sim.integrate import run_batch
 
 # Kahraman & Singh's dimensionless torsional pair (JSV 142, 1990; time-varying stiffness as in
 # JSV 146, 1991): x'' + 2 zeta x' + (1 - eps cos Omega t) f(x) = F_m + e Omega^2 cos Omega t,
@@ -164,6 +165,31 @@ def test_sweep_of_a_gear_with_profile_deviations_pads_the_tables_without_effect(
         np.testing.assert_array_equal(together.dte[i], alone.dte[0])
     assert np.all(np.isfinite(together.dte))
     assert np.max(np.abs(together.dte[1] - together.dte[0])) > 1e-3
+
+def test_a_cracked_gear_is_sectioned_once_per_its_revolution_and_is_period_1():
+    """A 1 mm crack on one tooth of the 19-tooth driving gear (Table 1 pair, 1500 rpm) makes the
+    tables repeat once per that gear's revolution, 19 mesh periods: the section is taken there
+    and the attractor is period-1. Reference: the same run (same start, step and transient)
+    recorded once per mesh period by ``run_batch``: every 19th point is the sweep's section, and
+    those mesh-period points, 19 teeth of which one is cracked, repeat after no n ≤ 16 (a
+    section per mesh period read this attractor as chaotic).
+    """
+    cfg = params.defaults()
+    result = sweep(cfg, "crack_depth_m", [0.0, 1e-3],
+                   settings=SweepSettings(transient_periods=200, record_periods=8))
+    assert list(result.forcing_cycles) == [1, 19]
+    assert result.motion == ("period-1", "period-1")
+    cracked = model.build_system(params.updated(cfg, {"crack_depth_m": 1e-3}),
+                                 scales=model.build_system(cfg).scales)
+    per_mesh = int(result.steps_per_period[1]) // 19
+    dt = 2 * np.pi / cracked.excitation_frequency / per_mesh
+    transient = 11 * 19 * per_mesh                   # 200 mesh periods: 11 whole revolutions
+    mesh = run_batch(cracked.initial_state(), cracked.params, cracked.tables, dt, transient,
+                     8 * 19, per_mesh)[0][:, [model.P, model.P_VELOCITY]]
+    np.testing.assert_array_equal(mesh[18::19, 0], result.dte[1])
+    np.testing.assert_array_equal(mesh[18::19, 1], result.dte_velocity[1])
+    assert detect_period(mesh) == 0
+
 
 def test_long_forcing_periods_get_more_steps():
     # Omega = 0.3: T = 20.9 tau; 16 steps per period would be 1.3 tau each, so they double to 256

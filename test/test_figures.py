@@ -17,9 +17,11 @@ import pytest
 import yaml
 
 from gear_vibration_sim import params
+from gear_vibration_sim.analysis import response
 from gear_vibration_sim.analysis.response import ResponseSettings, dynamic_response
 from gear_vibration_sim.cli import figures, main
 from gear_vibration_sim.cli.response import CSV_COLUMNS
+from gear_vibration_sim.model import P_VELOCITY, P
 
 ROOT = Path(__file__).resolve().parents[1]
 PRESETS = ROOT / "config" / "paper"
@@ -172,6 +174,38 @@ def test_response_is_periodic_with_the_period_of_its_section():
     mesh_hz = r.excitation_frequency / (2 * np.pi)
     peak = r.spectrum.frequency[np.argmax(r.spectrum.amplitude)] / mesh_hz
     assert abs(peak * n - round(peak * n)) < 0.05
+
+
+def test_a_cracked_gear_repeats_once_per_revolution_of_the_cracked_gear():
+    """A crack on one tooth of the 19-tooth driving gear: the forcing period is that gear's
+    revolution (19 mesh periods), the response is period-1 in it and, on the raw samples,
+    repeats after one revolution (to 1e-9 of its amplitude) but not after one mesh period,
+    where the cracked tooth's passage differs from its neighbour's.
+    """
+    cfg = params.updated(params.defaults(), {"crack_depth_m": 1e-3})
+    r = dynamic_response(cfg, ResponseSettings(record_periods=20))
+    assert (r.forcing_cycles, r.motion.kind, len(r.section)) == (19, "period-1", 20)
+    mesh, revolution = r.steps_per_period, 19 * r.steps_per_period
+    assert np.max(np.abs(r.dte[revolution:] - r.dte[:-revolution])) < 1e-9 * r.amplitude
+    assert np.max(np.abs(r.dte[mesh:] - r.dte[:-mesh])) > 1e-3 * r.amplitude
+    np.testing.assert_array_equal(r.section[-1], r.states[-1, [P, P_VELOCITY]])
+
+
+def test_a_time_history_shorter_than_the_record_keeps_every_section_point(monkeypatch):
+    """With the time history capped below the record (``MAX_HISTORY_STEPS``: the hunting
+    period's 589 mesh periods need it), the section's early points come from a run recording
+    only them: the section equals the uncapped run's, and the history is its last periods.
+    """
+    cfg = params.updated(params.defaults(), {"crack_depth_m": 1e-3})
+    settings = ResponseSettings(record_periods=20)
+    whole = dynamic_response(cfg, settings)
+    revolution = 19 * whole.steps_per_period
+    monkeypatch.setattr(response, "MAX_HISTORY_STEPS", 2 * revolution)
+    capped = dynamic_response(cfg, settings)
+    np.testing.assert_array_equal(capped.section, whole.section)
+    assert len(capped.states) == 2 * revolution
+    np.testing.assert_array_equal(capped.states, whole.states[-2 * revolution:])
+    np.testing.assert_array_equal(capped.tau, whole.tau[-2 * revolution:])
 
 
 def test_response_refuses_bad_values_and_writes_nothing(tmp_path, capsys):

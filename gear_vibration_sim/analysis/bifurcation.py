@@ -2,8 +2,12 @@
 
 For each parameter value the dimensionless model is integrated with fixed-step RK4
 (:func:`gear_vibration_sim.integrate.run_batch`, all cores): a transient of whole forcing periods
-is discarded, then the state is recorded once per forcing period T = 2π/Ω (τ) at the mesh phase
-``section_phase`` -- the stroboscopic Poincaré section. The section points of the dynamic
+is discarded, then the state is recorded once per forcing period at the mesh phase
+``section_phase`` -- the stroboscopic Poincaré section. The forcing period is the kernel tables'
+period (:class:`~gear_vibration_sim.integrate.Forcing`): the mesh period T = 2π/Ω (τ) with
+identical teeth, a revolution or the hunting period of the gears with per-tooth content (a
+fault, an accuracy grade, eccentricity), so that a response repeating over the revolution is
+period-1, not a cloud of points. The section points of the dynamic
 transmission error p (dimensionless, over b_c) against the parameter are the diagram. Optionally
 the largest Lyapunov exponent of each value (Benettin, :func:`~gear_vibration_sim.analysis.
 lyapunov.benettin_batch`) and always the motion type (period-n, quasi-periodic, chaotic).
@@ -21,7 +25,7 @@ contiguous chains run side by side (the first value of each chain restarts).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -34,7 +38,7 @@ from gear_vibration_sim.analysis.lyapunov import benettin_batch, benettin_warmup
 from gear_vibration_sim.analysis.signals import classify_motion
 from gear_vibration_sim.compiled import ahead
 from gear_vibration_sim.errors import ParameterError
-from gear_vibration_sim.integrate import batch_warmup, run_batch, steps_per_period
+from gear_vibration_sim.integrate import Forcing, batch_warmup, run_batch
 from gear_vibration_sim.model import (
     GAIN_ROW,
     K_ROW,
@@ -54,14 +58,17 @@ Progress = Callable[[int, int], None]
 
 @dataclass(frozen=True)
 class SweepSettings:
-    """How each parameter value is integrated (counts of forcing periods T = 2π/Ω)."""
+    """How each parameter value is integrated. The transient and the Lyapunov averaging count
+    mesh periods T = 2π/Ω (the physical time that matters to them), rounded up to whole forcing
+    periods (``Forcing.periods``); the record counts forcing periods (one point each).
+    """
 
     transient_periods: int = 200
-    """Discarded before recording."""
+    """Mesh periods discarded before recording."""
     record_periods: int = 100
-    """Poincaré points recorded per value."""
+    """Poincaré points recorded per value, one per forcing period."""
     steps_per_period: int = 128
-    """RK4 steps per forcing period (dt = T/steps_per_period); doubled (as often as needed)
+    """RK4 steps per mesh period (dt = T/steps_per_period); doubled (as often as needed)
     for the values whose step would exceed ``max_step``."""
     max_step: float = 0.1
     """Largest RK4 step in τ: the mesh mode (natural period ≈ 2π/1.2 in τ) must be resolved
@@ -69,9 +76,9 @@ class SweepSettings:
     section_phase: float = 0.0
     """Mesh phase φ (cycles, [0, 1)) at which the section is taken."""
     lyapunov_periods: int = 200
-    """Averaging time of the largest Lyapunov exponent (after the record)."""
+    """Averaging time of the largest Lyapunov exponent (after the record), mesh periods."""
     lyapunov_transient_periods: int = 20
-    """Periods that align the tangent vector before averaging."""
+    """Mesh periods that align the tangent vector before averaging."""
 
     def check(self) -> None:
         """Raise :class:`ParameterError` naming the first setting out of its range."""
@@ -113,6 +120,8 @@ class BifurcationResult:
     """(n, 7) state after the record (where the Lyapunov runs start)."""
     steps_per_period: np.ndarray
     """(n,) int: RK4 steps per forcing period used for each value (see ``max_step``)."""
+    forcing_cycles: np.ndarray
+    """(n,) int: mesh periods per forcing period of each value (``System.table_cycles``)."""
     continuation: bool
     settings: SweepSettings
     config: Mapping[str, Any] = field(repr=False, default_factory=dict)
@@ -200,7 +209,8 @@ def sweep_systems(systems: Sequence[System], values: ArrayLike, *, parameter: st
     return BifurcationResult(parameter=parameter, values=swept, dte=records[:, :, P].copy(),
                              dte_velocity=records[:, :, P_VELOCITY].copy(), period=period,
                              motion=tuple(motion), lyapunov=lle, final_states=final,
-                             steps_per_period=batch.steps_per_period.copy(),
+                             steps_per_period=batch.forcing.steps.copy(),
+                             forcing_cycles=batch.forcing.cycles.copy(),
                              continuation=continuation, settings=settings,
                              config=dict(config or {}))
 
@@ -214,10 +224,8 @@ class _Batch:
         if not np.all(omega > 0):
             raise ParameterError("excitation_frequency", float(omega.min()),
                                  "Ω > 0 for every value")
-        period = 2.0 * math.pi / omega
-        self.steps_per_period = steps_per_period(period, settings.steps_per_period,
-                                                 settings.max_step)
-        self.dt = period / self.steps_per_period
+        self.forcing = Forcing.of(systems, settings.steps_per_period, settings.max_step)
+        self.dt = self.forcing.dt
         self.kernel_tables, self.shared = _tables([s.tables for s in systems])
         self.starts = np.vstack([s.initial_state() for s in systems])
         self.starts[:, PHASE] = settings.section_phase
@@ -227,16 +235,27 @@ class _Batch:
         """The kernel tables of the runs ``rows``: shared (n, w) or one per run (k, n, w)."""
         return self.kernel_tables[0] if self.shared else self.kernel_tables[rows]
 
+    def steps(self, mesh_periods: int) -> np.ndarray:
+        """(m,) RK4 steps of the whole forcing periods spanning ``mesh_periods`` per run."""
+        return self.forcing.periods(mesh_periods) * self.forcing.steps
+
+    def groups(self, rows: np.ndarray, *counts: np.ndarray
+               ) -> Iterator[tuple[np.ndarray, list[int]]]:
+        """The positions in ``rows`` (run indices) of runs with equal steps per forcing period
+        and equal ``counts`` (per-run step counts, (m,) each), with those values.
+        """
+        keys = np.stack([self.forcing.steps[rows], *(c[rows] for c in counts)], axis=1)
+        for key in np.unique(keys, axis=0):
+            yield np.flatnonzero(np.all(keys == key, axis=1)), [int(k) for k in key]
+
     def run(self, rows: np.ndarray | slice, states: np.ndarray) -> np.ndarray:
         """Transient and record of the runs ``rows`` from ``states``: (len(rows), k, 7)."""
         rows = np.arange(len(self.params))[rows]
         s = self.settings
         out = np.empty((len(rows), s.record_periods, states.shape[1]))
-        for spp in np.unique(self.steps_per_period[rows]):
-            sel = self.steps_per_period[rows] == spp
+        for sel, (steps, transient) in self.groups(rows, self.steps(s.transient_periods)):
             out[sel] = run_batch(states[sel], self.params[rows[sel]], self.tables(rows[sel]),
-                                 self.dt[rows[sel]], s.transient_periods * int(spp),
-                                 s.record_periods, int(spp))
+                                 self.dt[rows[sel]], transient, s.record_periods, steps)
         return out
 
 
@@ -316,15 +335,15 @@ def _largest_exponents(batch: _Batch, states: np.ndarray, model: str, settings: 
     m = len(states)
     lle = np.full(m, np.nan)
     ok = np.all(np.isfinite(states), axis=1)
+    align, average = (batch.steps(settings.lyapunov_transient_periods),
+                      batch.steps(settings.lyapunov_periods))
     for rows in _chunks(m):
         idx = np.arange(m)[rows]
-        for spp in np.unique(batch.steps_per_period[idx]):
-            good = idx[ok[idx] & (batch.steps_per_period[idx] == spp)]
-            if len(good) == 0:
-                continue
+        idx = idx[ok[idx]]
+        for sel, (_, n_align, n_average) in batch.groups(idx, align, average):
+            good = idx[sel]
             lle[good] = benettin_batch(
                 states[good], batch.params[good], batch.tables(good), batch.dt[good], model=model,
-                n_transient_steps=settings.lyapunov_transient_periods * int(spp),
-                n_steps=settings.lyapunov_periods * int(spp))[:, 0]
+                n_transient_steps=n_align, n_steps=n_average)[:, 0]
         report(rows.stop)
     return lle

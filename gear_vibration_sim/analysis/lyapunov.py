@@ -286,7 +286,7 @@ def system_exponents(system: System, x0: np.ndarray | None = None, *, periods: i
     """The first ``n_exponents`` Lyapunov exponents of one gear system (per unit τ).
 
     Starts from ``x0`` (default ``system.initial_state()``), discards ``transient_periods``
-    forcing periods T = 2π/Ω (state and tangent vectors), averages over ``periods``, with
+    mesh periods T = 2π/Ω (state and tangent vectors), averages over ``periods``, with
     ``steps_per_period`` RK4 steps per period (:func:`benettin_batch`).
     """
     x = system.initial_state() if x0 is None else np.asarray(x0, dtype=float)

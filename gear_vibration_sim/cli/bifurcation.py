@@ -57,13 +57,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="with --continuation: contiguous chains run in parallel (default 1)")
     parser.add_argument("--transient-periods", metavar="N", type=int,
                         default=_DEFAULTS.transient_periods,
-                        help=f"forcing periods discarded (default {_DEFAULTS.transient_periods})")
+                        help="mesh periods discarded, rounded up to whole forcing periods "
+                             f"(default {_DEFAULTS.transient_periods})")
     parser.add_argument("--record-periods", metavar="N", type=int,
                         default=_DEFAULTS.record_periods,
-                        help=f"Poincaré points per value (default {_DEFAULTS.record_periods})")
+                        help="Poincaré points per value, one per forcing period (the mesh "
+                             "period with identical teeth, a revolution or the hunting period "
+                             f"with per-tooth content; default {_DEFAULTS.record_periods})")
     parser.add_argument("--steps-per-period", metavar="N", type=int,
                         default=_DEFAULTS.steps_per_period,
-                        help=f"RK4 steps per forcing period (default {_DEFAULTS.steps_per_period})")
+                        help=f"RK4 steps per mesh period (default {_DEFAULTS.steps_per_period})")
     parser.add_argument("--out", metavar="F.csv", type=Path, required=True,
                         help="output CSV (NAME,dte)")
     parser.add_argument("--plot", metavar="F.png", type=Path, help="also plot the diagram")

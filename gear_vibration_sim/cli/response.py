@@ -2,8 +2,8 @@
 
 Argument handling and output of :mod:`gear_vibration_sim.analysis.response` (the run, the
 section, spectrum, motion type and optional Lyapunov exponent): the four-panel figure and the
-recorded states as CSV. Frequencies in the spectrum panel are in units of the mesh (forcing)
-frequency Ω/2π.
+recorded states (the time history) as CSV. Frequencies in the spectrum panel are in units of
+the mesh frequency Ω/2π.
 """
 
 from __future__ import annotations
@@ -17,7 +17,12 @@ from typing import Any
 
 import numpy as np
 
-from gear_vibration_sim.analysis.response import Response, ResponseSettings, dynamic_response
+from gear_vibration_sim.analysis.response import (
+    MAX_HISTORY_STEPS,
+    Response,
+    ResponseSettings,
+    dynamic_response,
+)
 from gear_vibration_sim.cli.common import add_param_options, atomic_output, config_from_args
 from gear_vibration_sim.model import require_read
 
@@ -30,7 +35,7 @@ CSV_COLUMNS = ("tau", "y1", "y1_velocity", "y2", "y2_velocity", "dte", "dte_velo
 """Columns of ``--out``: τ and the dimensionless state (lengths over b_c, mesh phase in cycles)."""
 
 HISTORY_PERIODS = 20
-"""Forcing periods shown in the time-history panel (the end of the record)."""
+"""Mesh periods shown in the time-history panel (the end of the record)."""
 
 SPECTRUM_MAX_ORDER = 4.0
 """The spectrum panel shows frequencies up to this multiple of the mesh frequency."""
@@ -39,8 +44,8 @@ SPECTRUM_MAX_ORDER = 4.0
 def panel_curves(response: Response, history_periods: int = HISTORY_PERIODS) -> Any:
     """The data of the four panels (``plots.ResponseCurves``); frequencies over Ω/2π.
 
-    The time history shows the last ``history_periods`` forcing periods (the phase portrait,
-    spectrum and section use the whole record).
+    The time history shows the last ``history_periods`` mesh periods (the phase portrait and
+    spectrum use the whole time history, the section the whole record).
     """
     from gear_vibration_sim import plots  # matplotlib only when plotting
 
@@ -61,20 +66,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_param_options(parser)
     d = ResponseSettings()
     parser.add_argument("--transient-periods", type=int, default=d.transient_periods,
-                        metavar="N", help=f"forcing periods discarded first "
-                        f"(default {d.transient_periods})")
+                        metavar="N", help=f"mesh periods discarded first, rounded up to whole "
+                        f"forcing periods (default {d.transient_periods})")
     parser.add_argument("--periods", type=int, default=d.record_periods, metavar="N",
-                        help=f"forcing periods recorded (default {d.record_periods})")
+                        help=f"forcing periods recorded, one Poincaré point each (default "
+                        f"{d.record_periods}; the forcing period is the mesh period with "
+                        "identical teeth, a revolution or the hunting period with per-tooth "
+                        "content)")
     parser.add_argument("--steps-per-period", type=int, default=d.steps_per_period,
-                        metavar="N", help=f"RK4 steps per forcing period "
+                        metavar="N", help=f"RK4 steps per mesh period "
                         f"(default {d.steps_per_period})")
     parser.add_argument("--lyapunov", type=int, nargs="?", const=300, default=0, metavar="N",
                         help="also compute the largest Lyapunov exponent, averaged over N "
-                             "forcing periods after the record (default N 300)")
+                             "mesh periods (rounded up to whole forcing periods) after the "
+                             "record (default N 300)")
     parser.add_argument("--plot", type=Path, metavar="F.png",
                         help="write the four-panel figure")
     parser.add_argument("--out", type=Path, metavar="F.csv",
-                        help="write the recorded dimensionless states, columns "
+                        help="write the time history's dimensionless states (the record's last "
+                             f"forcing periods, at most {MAX_HISTORY_STEPS} steps), columns "
                              + ",".join(CSV_COLUMNS))
 
 
