@@ -481,6 +481,9 @@ def test_as_fast_as_possible_publishes_clock_with_simulated_time(harness):
     batches = [messages.parse_waveform(m)[1] for _, m in received]
     for batch in batches:
         _assert_gap_free(batch)
+    # each message holds MAX_TICKS_PER_MESSAGE ticks' worth (the first one sample 0 more)
+    n = MAX_TICKS_PER_MESSAGE * FS * TICK_S
+    assert all(len(b) == n + (b[0, TIME] == 0.0) for b in batches)
     rows = np.vstack(batches)
     k = rows[:, TIME] * FS
     np.testing.assert_allclose(k, np.round(k), atol=1e-6)

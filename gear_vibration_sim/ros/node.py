@@ -10,11 +10,11 @@ simulated time being ``time_scale`` × the node clock's time since the start; ea
 every sample that fell due since the last (none dropped, none repeated), in messages of at most
 :data:`MAX_TICKS_PER_MESSAGE` ticks' worth of samples, for at most about one tick period of wall
 time (a backlog beyond that follows in the next ticks). With ``time_scale`` 0 each tick instead
-computes and publishes tick-sized batches for about one tick period of wall time (as fast as
-possible; a subscriber slower than that loses whole messages, as its QoS depth of 10 allows:
-the ``record`` parameter writes every one). A tick whose oldest sample is more than one tick
-period later than nominal is reported as falling behind (a throttled warning and diagnostics
-WARN); samples are never skipped to catch up.
+computes and publishes messages of :data:`MAX_TICKS_PER_MESSAGE` ticks' worth for about one
+tick period of wall time (as fast as possible; a subscriber slower than that loses whole
+messages, as its QoS depth of 10 allows: the ``record`` parameter writes every one). A tick
+whose oldest sample is more than one tick period later than nominal is reported as falling
+behind (a throttled warning and diagnostics WARN); samples are never skipped to catch up.
 
 Parameters: every schema parameter is declared (statically typed); those that are not ``live``
 are read-only. ROS's own parameters (``use_sim_time``, ...) are left to ROS. Start-up values (a
@@ -68,7 +68,8 @@ QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
 
 MAX_TICKS_PER_MESSAGE = 10
 """A waveform message carries at most this many ticks' worth of samples (bounds its size when
-``time_scale`` > 1 or the node catches up); a tick with more due publishes several."""
+``time_scale`` > 1 or the node catches up; with ``time_scale`` 0 every message has it); a tick
+with more due publishes several."""
 
 BEHIND_WARNING_PERIOD_S = 5.0
 """Throttle of the falling-behind warning in the log (s)."""
@@ -393,10 +394,12 @@ class GearVibrationNode(Node):
         self.end_tick(now_ns, due)
 
     def _fast_tick(self, now_ns: int, diagnostics: bool) -> None:
-        """time_scale 0: tick-sized batches for about one tick period of wall time."""
+        """time_scale 0: messages of MAX_TICKS_PER_MESSAGE ticks' worth (the size time_scale > 1
+        publishes at most) for about one tick period of wall time.
+        """
         deadline_ns = now_ns + round(self._tick_s * 1e9)
         while True:
-            self._ticks += 1
+            self._ticks += MAX_TICKS_PER_MESSAGE
             self._publish(self.stream.advance_to(self._ticks * self._tick_s, diagnostics))
             diagnostics = False
             if not self.stream.healthy or self.get_clock().now().nanoseconds >= deadline_ns:
