@@ -181,9 +181,12 @@ def saltation(x0, x1, h, surface, p, tables, q):
     interpolation within the step and f read just before and after it (``SALTATION_OFFSET``),
     so any jump of ``model.accelerations_at`` is caught without knowing its formula; where the
     field is continuous (backlash alone) the correction vanishes. Near grazing (p′ → 0) it is
-    skipped. Only the surfaces p = ±b are checked: with profile deviations a pair meets its
-    mate at p = b − δ_j, where the friction's jump is not corrected (Lyapunov exponents of
-    systems with deviations carry that error).
+    skipped. Only the surfaces p = ±b are checked: with profile deviations the working flanks
+    first touch at p = b − δ̄_high(φ) (the pair of the highest deviation; the other pairs join
+    with zero force, a kink), where the friction on the damping force jumps from 0 and is not
+    corrected; against the two-trajectory method, which needs no correction, the exponent of
+    a worn gear losing contact hundreds of times per 5 mesh periods is 0.5 % off
+    (``test_with_profile_deviations_and_contact_loss_both_methods_agree``, 2 % allowed).
     """
     before = x0[P] - surface
     after = x1[P] - surface

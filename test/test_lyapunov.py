@@ -236,6 +236,37 @@ def test_orbits_losing_contact_match_the_floquet_multipliers_of_the_flow(omega, 
     np.testing.assert_allclose(spec, floquet, rtol=5e-3)
 
 
+def test_with_profile_deviations_and_contact_loss_both_methods_agree():
+    """40 µm of wear on both Table 1 gears at 2 N·m: the working flanks part and touch again
+    hundreds of times per 5 mesh periods, at p = b − δ̄_high (the first pair to touch), where the
+    variational stepping applies no saltation (``rk4.saltation`` corrects p = ±b only). The
+    reference, the two-trajectory method, needs no correction: both agree within 2 % (0.5 %
+    measured), so the correction left out is below that here.
+    """
+    from gear_vibration_sim import params
+    from gear_vibration_sim.integrate import run_batch
+
+    cfg = params.updated(params.defaults(), {"stiffness_table_points": 256, "load_torque_nm": 2.0,
+                                             "wear_depth_driving_m": 4e-5,
+                                             "wear_depth_driven_m": 4e-5})
+    s = model.build_system(cfg)
+    T = 2 * np.pi / s.excitation_frequency
+    dt = T / 1024
+    rec = run_batch(s.initial_state(), s.params, s.tables, dt, 50 * 1024, 5 * 1024, 1)[0]
+    cell = (np.mod(rec[:, model.PHASE], 1.0) * len(s.tables)).astype(int)
+    touching = np.zeros(len(rec), dtype=bool)
+    for r in range(model.SLOT_ROWS, s.tables.shape[1], 2):   # a pair compressed: k x + s > 0
+        x_b = rec[:, model.P] - s.params[model.I_BACKLASH]
+        touching |= s.tables[cell, r] * x_b + s.tables[cell, r + 1] > 0
+    assert s.has_deviations and np.count_nonzero(np.diff(touching)) > 100
+    x = rec[-1]
+    benettin = benettin_batch(x, s.params, s.tables, dt, model=s.model,
+                              n_transient_steps=5 * 1024, n_steps=60 * 1024)[0, 0]
+    f, dims = nonautonomous_rhs(s, phase0=float(x[model.PHASE]))
+    two = largest_lyapunov(f, x[dims], dt=dt, t_transient=5 * T, t_total=65 * T)
+    assert benettin < 0 and two == pytest.approx(benettin, rel=0.02)
+
+
 def test_batch_rows_are_independent_runs():
     a, b = system("torsional", 1.35), system("torsional", 0.8)
     dt = 2 * np.pi / np.array([1.35, 0.8]) / 64
