@@ -27,6 +27,7 @@ kernel_table_mb_internal=...``.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import statistics
 import time
@@ -57,11 +58,11 @@ def every_fault(tooth: int, pair: str = "external") -> dict:
 
 
 def read(table: mesh.RevolutionMesh) -> int:
-    """Read every table the kernels take (as ``model.build_system`` does); their bytes."""
-    arrays = (table.stiffness_n_per_m, table.friction_gain, table.pair_stiffness_n_per_m,
-              table.pair_deviation_m, table.friction_force_ratio,
-              table.friction_torque_arm_driving_m)
-    return sum(a.nbytes for a in arrays)
+    """Read every table the kernels take (``RevolutionMesh.kernel_rows``, as
+    ``model.build_system`` does); their bytes.
+    """
+    rows = table.kernel_rows()
+    return sum(getattr(rows, f.name).nbytes for f in dataclasses.fields(rows))
 
 
 def kernel_bytes(table: mesh.RevolutionMesh) -> int:

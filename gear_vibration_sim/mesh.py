@@ -205,6 +205,20 @@ def _nbytes(value: Any) -> int:
 
 
 @dataclass(frozen=True, eq=False)
+class KernelRows:
+    """The tables ``model.build_system`` turns into kernel tables, as
+    :class:`RevolutionMesh`'s properties of the same names (N samples; J slots).
+    """
+
+    stiffness_n_per_m: np.ndarray
+    pair_stiffness_n_per_m: np.ndarray
+    pair_deviation_m: np.ndarray
+    friction_force_ratio: np.ndarray
+    friction_torque_arm_driving_m: np.ndarray
+    friction_gain: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
 class RevolutionMesh:
     """The mesh tables over ``cycles`` mesh cycles, N = cycles * points_per_cycle samples at the
     revolution phases phi_c = i / points_per_cycle (module docstring). J slots (the pair
@@ -217,7 +231,8 @@ class RevolutionMesh:
     profile slope), the wear at each slot's position and each eccentric gear's approach over
     its revolution. The tables the kernels read, (J, N) and (N,) C-contiguous float64 with 0
     where a slot is out of contact, are assembled from them on each access (the properties
-    below; ``model.build_system`` reads each once and keeps only its kernel tables).
+    below; ``model.build_system`` assembles them once, :meth:`kernel_rows`, and keeps only its
+    kernel tables).
     """
 
     cycles: int
@@ -305,6 +320,18 @@ class RevolutionMesh:
         """(N,) total mesh stiffness, the sum over the slots (N/m)."""
         return self.pair_stiffness_n_per_m.sum(axis=0)
 
+    def kernel_rows(self) -> KernelRows:
+        """Every table the kernels take, each assembled once (the pair stiffness serves the
+        total and the deviations' zeros, the friction rows the gain).
+        """
+        k = self._slots_by_cycle()
+        force, arm = self._friction(0), self._friction(1)
+        pairs = k.reshape(k.shape[0], -1)
+        return KernelRows(stiffness_n_per_m=pairs.sum(axis=0), pair_stiffness_n_per_m=pairs,
+                          pair_deviation_m=self._pair_deviation(k), friction_force_ratio=force,
+                          friction_torque_arm_driving_m=arm,
+                          friction_gain=self._gain(force, arm))
+
     @property
     def mean_n_per_m(self) -> float:
         """Mean mesh stiffness over the table (N/m)."""
@@ -328,9 +355,11 @@ class RevolutionMesh:
     @property
     def friction_gain(self) -> np.ndarray:
         """(N,) friction gain g = m_c (r_b1 a_1/I_1 - r_b2 a_2/I_2) (``friction.friction_gain``)."""
-        arm = self.friction_torque_arm_driving_m
-        return torque_arm_gain(self.pair, arm,
-                               driven_torque_arm_m(self.pair, self.friction_force_ratio, arm))
+        return self._gain(self.friction_force_ratio, self.friction_torque_arm_driving_m)
+
+    def _gain(self, force_ratio: np.ndarray, arm_m: np.ndarray) -> np.ndarray:
+        return torque_arm_gain(self.pair, arm_m, driven_torque_arm_m(self.pair, force_ratio,
+                                                                     arm_m))
 
     @classmethod
     def build(cls, pair: GearPair, cfg: Mapping[str, Any],
@@ -403,8 +432,11 @@ class RevolutionMesh:
         nominal position, not at the shift of the contact on each flank (it moves a profile
         slope or the wear, slopes <= ~1e-3, by < 0.1 mm: < 0.1 um).
         """
+        return self._pair_deviation(self._slots_by_cycle())
+
+    def _pair_deviation(self, k: np.ndarray) -> np.ndarray:
+        """:attr:`pair_deviation_m` given the pair stiffness ``k`` (J, C, n)."""
         pair = self.pair
-        k = self._slots_by_cycle()
         slots, cycles, n = k.shape
         s = pair.s_start_m + (np.arange(n) / n + np.arange(slots)[:, None]) * pair.base_pitch_m
         out = np.zeros(k.shape)
@@ -493,29 +525,21 @@ def _pair_compliance(healthy: _Healthy, teeth: _Teeth, tooth_1: np.ndarray,
                      ) -> tuple[np.ndarray, np.ndarray]:
     """(compliance (m/N), touching), shape (P, m), of P pairs of teeth ``tooth_1``,
     ``tooth_2`` ((P,) integers) whose flanks meet at the points the nominal mesh has at
-    ``s_1`` on gear 1 and ``s_2`` on gear 2 ((P, m) m, within the grid):
-    1/k_h + C_1(s_1) + C_2(s_2) (as :func:`faults.pair_stiffness_n_per_m`), each C linear
-    between the grid's nodes (exact at them); touching where gear 1's flank is short of its tip
-    and gear 2's past its tip.
+    ``s_1`` on gear 1 and ``s_2`` on gear 2 ((P, m) m): 1/k_h + C_1(s_1) + C_2(s_2) (as
+    :func:`faults.pair_stiffness_n_per_m`), each C linear between the grid's nodes (exact at
+    them; ``np.interp``, held at the end values beyond the grid, where no point touches);
+    touching where gear 1's flank is short of its tip and gear 2's past its tip.
     """
+    grid = healthy.grid_m
     total = np.full(np.shape(s_1), teeth.hertz)
     for stack, kinds, tooth, s in ((teeth.stacks[0], teeth.kinds[0], tooth_1, s_1),
                                    (teeth.stacks[1], teeth.kinds[1], tooth_2, s_2)):
-        x = s - healthy.grid_start_m
-        x *= 1.0 / healthy.step_m                 # >= 0: the grid starts before any contact
-        node = x.astype(np.int64)
-        np.minimum(node, stack.shape[1] - 2, out=node)
-        x -= node                                 # the fraction of the cell
-        below = stack[0][node]
-        total += below + x * (stack[0][node + 1] - below)
+        total += np.interp(s, grid, stack[0])
         row = kinds[tooth]
         for kind in range(1, stack.shape[0]):     # a cracked or spalled tooth: its difference
             rows = np.flatnonzero(row == kind)
             if rows.size:
-                extra = stack[kind] - stack[0]
-                at = node[rows]
-                below = extra[at]
-                total[rows] += below + x[rows] * (extra[at + 1] - below)
+                total[rows] += np.interp(s[rows], grid, stack[kind] - stack[0])
     touching = s_1 <= teeth.tip_1[tooth_1][:, None] + 1e-15
     touching &= s_2 >= teeth.tip_2[tooth_2][:, None] - 1e-15
     return total, touching

@@ -838,9 +838,10 @@ def build_system(cfg: Mapping[str, Any], scales: Scales | None = None,
         force, torque, cycles = table.force_ratio, table.torque_arm_driving_m, 1
     else:
         rev = RevolutionMesh.build(pair, cfg, table_cycles)
-        tables = kernel_tables(rev.stiffness_n_per_m / k_norm, rev.friction_gain,
-                               rev.pair_stiffness_n_per_m / k_norm, rev.pair_deviation_m / b_c)
-        force, torque, cycles = (rev.friction_force_ratio, rev.friction_torque_arm_driving_m,
+        rows = rev.kernel_rows()
+        tables = kernel_tables(rows.stiffness_n_per_m / k_norm, rows.friction_gain,
+                               rows.pair_stiffness_n_per_m / k_norm, rows.pair_deviation_m / b_c)
+        force, torque, cycles = (rows.friction_force_ratio, rows.friction_torque_arm_driving_m,
                                  rev.cycles)
     common = {"sinusoidal": sinusoidal, "stiffness_variation": eps,
               "back_flank_phase": pair.back_flank_phase, "table_cycles": cycles,

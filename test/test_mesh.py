@@ -1,5 +1,6 @@
 """mesh.RevolutionMesh: the tables over the hunting period against per-pair references."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -324,6 +325,10 @@ def test_all_faults_at_once_fit_the_memory_bound_at_the_default_points(kind, cyc
     for name in ("pair_stiffness_n_per_m", "pair_deviation_m", "friction_gain"):
         assert np.all(np.isfinite(getattr(table, name))), name
         assert getattr(table, name).flags.c_contiguous
+    # the kernels' rows, assembled together, are the properties assembled one by one
+    rows = table.kernel_rows()
+    for field in dataclasses.fields(rows):
+        np.testing.assert_array_equal(getattr(rows, field.name), getattr(table, field.name))
 
 
 @pytest.mark.parametrize("changes, name", [({"crack_tooth": 19}, "crack_tooth"),
