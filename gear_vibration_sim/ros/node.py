@@ -37,6 +37,7 @@ built (:class:`~gear_vibration_sim.errors.ParameterError`; ``main`` exits 2). A 
 
 from __future__ import annotations
 
+import gc
 import math
 import signal
 import sys
@@ -493,7 +494,10 @@ def serve(program: str, args: list[str],
     """Run what ``build()`` makes, executors each with its nodes, until SIGINT or SIGTERM: each
     executor in a thread of its own (it wakes only for a parameter request: the ticks run in the
     nodes' :class:`Ticker` threads); the exit status of :func:`main` (and of
-    ``gear_vibration_fleet``), errors prefixed with ``program``.
+    ``gear_vibration_fleet``), errors prefixed with ``program``. Before the first tick the
+    garbage collector's live objects are frozen (``gc.freeze``): a full collection, which holds
+    the GIL while it scans, then skips the start-up's modules, nodes and tables (25 gearboxes:
+    73 ms, longer than a fleet tick, against 0.001 ms; ``benchmarks/gc_pause.py``).
 
     The signals only set a flag (rclpy's own handlers would invalidate the context in the middle
     of a tick); then the tick in progress finishes, each node is destroyed in order (recordings
@@ -529,6 +533,8 @@ def serve(program: str, args: list[str],
     for executor, nodes in groups:
         for node in nodes:
             executor.add_node(node)
+    gc.collect()   # the start-up's garbage freed, then its live objects frozen
+    gc.freeze()
     tickers = [t for _, nodes in groups for n in nodes
                if isinstance(t := getattr(n, "ticker", None), Ticker)]
     spinners = [Spinner(executor).start() for executor, _ in groups]
