@@ -140,21 +140,20 @@ def dynamic_response(cfg: Mapping[str, Any],
         raise ParameterError("excitation_frequency", omega, "Ω > 0")
     forcing = Forcing.of([system], settings.steps_per_period, settings.max_step)
     cycles, steps, dt = int(forcing.cycles[0]), int(forcing.steps[0]), float(forcing.dt[0])
-    n_transient = int(forcing.periods(settings.transient_periods)[0]) * steps
+    transient = int(forcing.periods(settings.transient_periods)[0]) * steps   # RK4 steps
     history = min(settings.record_periods, max(1, MAX_HISTORY_STEPS // steps))
-    sparse = settings.record_periods - history
+    sparse = settings.record_periods - history    # section points before the time history
     if settings.lyapunov_periods > 0:              # both kernels at once on a cold cache
         ahead(benettin_warmup(system), batch_warmup(system))
     x, p, tables = system.initial_state(), system.params, system.tables
     early = np.empty((0, x.size))
     if sparse:
-        early = run_batch(x, p, tables, dt, n_transient, sparse, steps)[0]
-        x, n_transient = early[-1], 0
-    states = run_batch(x, p, tables, dt, n_transient, history * steps, 1)[0]
+        early = run_batch(x, p, tables, dt, transient, sparse, steps)[0]
+        x = early[-1]
+    states = run_batch(x, p, tables, dt, 0 if sparse else transient, history * steps, 1)[0]
     if not (np.all(np.isfinite(states)) and np.all(np.isfinite(early))):
         raise NumericalError("the response diverged (state non-finite or beyond the limit)")
-    first = (forcing.periods(settings.transient_periods)[0] + sparse) * steps
-    tau = (first + 1 + np.arange(len(states))) * dt
+    tau = (transient + sparse * steps + 1 + np.arange(len(states))) * dt
     section = np.vstack([early, states[steps - 1::steps]])[:, [P, P_VELOCITY]]
     spectrum = signals.amplitude_spectrum(states[:, P], dt, detrend=True)
     lle = None
