@@ -414,6 +414,12 @@ class Forcing:
         """
         return -(-int(mesh_periods) // self.cycles)
 
+    def steps_spanning(self, mesh_periods: int) -> np.ndarray:
+        """(m,) RK4 steps of :meth:`periods`: a transient or an averaging time of
+        ``mesh_periods`` mesh periods as the kernels count it.
+        """
+        return self.periods(mesh_periods) * self.steps
+
 
 def run_batch(states: np.ndarray, params: np.ndarray, tables: np.ndarray,
               dt: float | np.ndarray, n_transient_steps: int, n_record: int,

@@ -254,9 +254,9 @@ def test_with_profile_deviations_and_contact_loss_both_methods_agree():
     dt = T / 1024
     rec = run_batch(s.initial_state(), s.params, s.tables, dt, 50 * 1024, 5 * 1024, 1)[0]
     cell = (np.mod(rec[:, model.PHASE], 1.0) * len(s.tables)).astype(int)
+    x_b = rec[:, model.P] - s.params[model.I_BACKLASH]
     touching = np.zeros(len(rec), dtype=bool)
     for r in range(model.SLOT_ROWS, s.tables.shape[1], 2):   # a pair compressed: k x + s > 0
-        x_b = rec[:, model.P] - s.params[model.I_BACKLASH]
         touching |= s.tables[cell, r] * x_b + s.tables[cell, r + 1] > 0
     assert s.has_deviations and np.count_nonzero(np.diff(touching)) > 100
     x = rec[-1]

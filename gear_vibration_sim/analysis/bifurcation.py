@@ -235,10 +235,6 @@ class _Batch:
         """The kernel tables of the runs ``rows``: shared (n, w) or one per run (k, n, w)."""
         return self.kernel_tables[0] if self.shared else self.kernel_tables[rows]
 
-    def steps(self, mesh_periods: int) -> np.ndarray:
-        """(m,) RK4 steps of the whole forcing periods spanning ``mesh_periods`` per run."""
-        return self.forcing.periods(mesh_periods) * self.forcing.steps
-
     def groups(self, rows: np.ndarray, *counts: np.ndarray
                ) -> Iterator[tuple[np.ndarray, list[int]]]:
         """The positions in ``rows`` (run indices) of runs with equal steps per forcing period
@@ -253,7 +249,8 @@ class _Batch:
         rows = np.arange(len(self.params))[rows]
         s = self.settings
         out = np.empty((len(rows), s.record_periods, states.shape[1]))
-        for sel, (steps, transient) in self.groups(rows, self.steps(s.transient_periods)):
+        transients = self.forcing.steps_spanning(s.transient_periods)
+        for sel, (steps, transient) in self.groups(rows, transients):
             out[sel] = run_batch(states[sel], self.params[rows[sel]], self.tables(rows[sel]),
                                  self.dt[rows[sel]], transient, s.record_periods, steps)
         return out
@@ -335,8 +332,8 @@ def _largest_exponents(batch: _Batch, states: np.ndarray, model: str, settings: 
     m = len(states)
     lle = np.full(m, np.nan)
     ok = np.all(np.isfinite(states), axis=1)
-    align, average = (batch.steps(settings.lyapunov_transient_periods),
-                      batch.steps(settings.lyapunov_periods))
+    align, average = (batch.forcing.steps_spanning(settings.lyapunov_transient_periods),
+                      batch.forcing.steps_spanning(settings.lyapunov_periods))
     for rows in _chunks(m):
         idx = np.arange(m)[rows]
         idx = idx[ok[idx]]

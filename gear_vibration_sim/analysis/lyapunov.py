@@ -255,10 +255,10 @@ def benettin_batch(states: np.ndarray, params: np.ndarray, tables: np.ndarray,
     steps there. Friction that needs a contact force switches with the state at p = ±b: the
     field jumps there (by the friction of the damping force), and ``rk4.saltation`` applies
     the saltation matrix at each crossing (it vanishes where the field is continuous). With
-    profile deviations (per-pair columns in ``tables``) a pair also meets its mate at
-    p = b − δ_j, where that friction jump is not corrected (``rk4.saltation``): the exponents
-    of such systems carry that error. The tangent space is :data:`TANGENT_DIMENSIONS` of
-    ``model`` (the phase is the clock).
+    profile deviations (per-pair columns in ``tables``) the working flanks first touch at
+    p = b − δ̄_high(φ), where that jump is not corrected (``rk4.saltation``: the exponent of a
+    worn gear losing contact is 0.5 % off the two-trajectory method's). The tangent space is
+    :data:`TANGENT_DIMENSIONS` of ``model`` (the phase is the clock).
     """
     if model not in TANGENT_DIMENSIONS:
         raise ParameterError("model", model, "one of " + ", ".join(map(repr, TANGENT_DIMENSIONS)))

@@ -140,7 +140,7 @@ def dynamic_response(cfg: Mapping[str, Any],
         raise ParameterError("excitation_frequency", omega, "Ω > 0")
     forcing = Forcing.of([system], settings.steps_per_period, settings.max_step)
     cycles, steps, dt = int(forcing.cycles[0]), int(forcing.steps[0]), float(forcing.dt[0])
-    transient = int(forcing.periods(settings.transient_periods)[0]) * steps   # RK4 steps
+    transient = int(forcing.steps_spanning(settings.transient_periods)[0])
     history = min(settings.record_periods, max(1, MAX_HISTORY_STEPS // steps))
     sparse = settings.record_periods - history    # section points before the time history
     if settings.lyapunov_periods > 0:              # both kernels at once on a cold cache
@@ -158,7 +158,7 @@ def dynamic_response(cfg: Mapping[str, Any],
     spectrum = signals.amplitude_spectrum(states[:, P], dt, detrend=True)
     lle = None
     if settings.lyapunov_periods > 0:
-        align, average = (int(forcing.periods(n)[0]) * steps
+        align, average = (int(forcing.steps_spanning(n)[0])
                           for n in (LYAPUNOV_ALIGN_PERIODS, settings.lyapunov_periods))
         lle = float(benettin_batch(states[-1], p, tables, dt, model=system.model,
                                    n_transient_steps=align, n_steps=average)[0, 0])
