@@ -82,10 +82,8 @@ def _monitor(run: Run, channel: str, source: str, jitter_s: float,
     ``cli.monitor.gear_angle``), the first at the first whole revolution from ``settle_s`` (s).
     """
     angle = gear_angle(run, source, jitter_s)
-    known = np.isfinite(angle)
-    angle = np.unwrap(angle[known])
     points = points_per_revolution(samples_per_revolution(angle))
-    return monitor_signal(run.column("time_s")[known], run.column(channel)[known], angle, 19,
+    return monitor_signal(run.column("time_s"), run.column(channel), angle, 19,
                           HUNTING_REVOLUTIONS, points, settle_s=settle_s)
 
 

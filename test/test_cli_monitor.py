@@ -347,6 +347,36 @@ def test_a_simulated_run_synchronised_on_its_tachometer_matches_the_true_angle(
         np.testing.assert_allclose(a[name], reference, rtol=0.02, err_msg=name)
 
 
+def test_a_speed_step_is_cut_out_of_the_tachometer_blocks(tmp_path):
+    """A ``steps`` speed profile, 1500 -> 600 -> 1500 rpm at 1.5 s and 2.5 s, of a cracked
+    driving gear: once-per-revolution pulses cannot show where in its revolution the speed
+    stepped. The cubic spline through all of them rang across the step (with a 2 mm crack the
+    tachometer's block over it read FM4 2.69 against 7.55 on the true angle; to 200 rpm the
+    spline turned back and the whole run was refused). Now the revolutions around each step
+    are cut out (monitoring.angle.rotation_runs), no block spans one, and the blocks after the
+    return to 1500 rpm read the indicators of the steady gear before the step (true angle)
+    within 2 %."""
+    from gear_vibration_sim.integrate import simulate
+
+    cfg = params.updated(params.defaults(), {"crack_depth_m": 1e-3, "speed_profile": "steps",
+                                             "speed_profile_steps": "1.5:600,2.5:1500"})
+    res = simulate(cfg, 4.0)
+    run = write(tmp_path / "run.npz", list(res.channels), res.data, cfg)
+    tacho, true = tmp_path / "tacho.csv", tmp_path / "true.csv"
+    assert main(["monitor", str(run), "--gear", "driving", "--out", str(tacho)]) == 0
+    assert main(["monitor", str(run), "--gear", "driving", "--true-angle",
+                 "--out", str(true)]) == 0
+    a, b = table(tacho), table(true)
+    for step_s in (1.5, 2.5):
+        assert not np.any((a["start_s"] < step_s) & (a["end_s"] > step_s))
+    after = a["start_s"] > 2.5
+    steady = b["end_s"] < 1.5
+    assert np.count_nonzero(after) >= 3 and np.count_nonzero(steady) >= 3
+    for name in ("rms", "kurtosis", "crest_factor", "fm0", "fm4", "na4", "m6a"):
+        np.testing.assert_allclose(a[name][after], np.mean(b[name][steady]), rtol=0.02,
+                                   err_msg=name)
+
+
 def test_monitor_of_a_run_from_rest_starts_after_the_start_up_and_keeps_na4_gaussian(tmp_path):
     """monitor skips the run's start-up (integrate.settling_time_s of its configuration, the
     same BlockMonitor as the node's): a healthy run from rest, its sensor noise dominating the

@@ -41,6 +41,36 @@ def test_feeding_in_chunks_gives_the_blocks_of_one_call():
     np.testing.assert_allclose(values(pieces), values(whole), rtol=1e-7)
 
 
+def test_no_block_spans_samples_of_unknown_angle_and_each_run_is_monitored_as_alone():
+    """A NaN angle (a tachometer's cut-out speed step) splits the run: each run of known angle
+    gives the blocks it gives alone, from its first whole revolution with the interpolation's
+    margin, its revolutions still counted on the one angle; NA4's history runs on across the
+    gap (the mean residual variance over every block so far)."""
+    t, x, theta = run(fault_tooth=3, fault_amplitude=0.3)
+    gap = slice(9000, 10500)                       # 0.059 s: revolutions 14 to 16 unknown
+    angle = theta.copy()
+    angle[gap] = np.nan
+    blocks = monitor_signal(t, x, angle, TEETH, N, points=1024)
+    before = monitor_signal(t[:gap.start], x[:gap.start], theta[:gap.start], TEETH, N, 1024)
+    after = monitor_signal(t[gap.stop:], x[gap.stop:], theta[gap.stop:], TEETH, N, 1024)
+    assert [b.first_revolution for b in blocks] == [b.first_revolution for b in before + after]
+    assert after[0].first_revolution == math.ceil(theta[gap.stop + MARGIN_SAMPLES + 1]
+                                                  / (2 * math.pi))
+    assert all(b.end_s <= t[gap.start] or b.start_s >= t[gap.stop - 1] for b in blocks)
+    kept = [n for n in NAMES if n != "na4"]
+    np.testing.assert_allclose(values(blocks)[:, [NAMES.index(n) for n in kept]],
+                               values(before + after)[:, [NAMES.index(n) for n in kept]],
+                               rtol=1e-9)
+    variance = [float(np.var(b.components.residual)) for b in blocks]
+    na4 = [np.mean(b.components.residual ** 4) / np.mean(variance[:i + 1]) ** 2
+           for i, b in enumerate(blocks)]
+    np.testing.assert_allclose([b.indicators.na4 for b in blocks], na4, rtol=1e-9)
+    # the most whole revolutions one block can take: the longer run's, after the gap
+    assert block_revolutions(t, angle) == max(
+        complete_revolutions(theta[MARGIN_SAMPLES + 1:gap.start - MARGIN_SAMPLES])[1],
+        complete_revolutions(theta[gap.stop + MARGIN_SAMPLES + 1:-MARGIN_SAMPLES])[1]) == 22
+
+
 def test_a_monitor_holds_at_most_one_block_of_samples():
     t, x, theta = run()
     monitor = BlockMonitor(TEETH, 1024, N)

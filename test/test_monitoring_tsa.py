@@ -11,14 +11,21 @@ import numpy as np
 import pytest
 
 from gear_vibration_sim.errors import ParameterError
-from gear_vibration_sim.monitoring.angle import angle_from_pulses, pulse_times, unwrap_angle
+from gear_vibration_sim.monitoring.angle import (
+    angle_from_pulses,
+    pulse_times,
+    rotation_runs,
+    unwrap_angle,
+)
 from gear_vibration_sim.monitoring.synthetic import tacho_signal
 from gear_vibration_sim.monitoring.tsa import (
     POINTS_TOLERANCE,
     check_resolution,
     complete_revolutions,
+    known_runs,
     points_per_revolution,
     resample_revolutions,
+    revolution_samples,
     samples_per_revolution,
     separate,
     synchronous_average,
@@ -260,3 +267,54 @@ def test_pulses_a_whole_number_of_samples_apart_give_the_exact_period():
     turns = np.arange(60)
     run_up = (-20 + np.sqrt(20 ** 2 + 2 * 5 * turns)) / 5 * FS
     assert constant_speed_pulse_times(np.ceil(run_up) - 0.5, 1.0) is None
+
+
+def step_pulses(f0_hz, f1_hz, step_s, count):
+    """Pulse times (s) of a shaft at f0 Hz that steps to f1 Hz at step_s (angle 0 at t = 0)."""
+    turns = np.arange(1, count + 1, dtype=float)
+    at_step = f0_hz * step_s
+    return np.where(turns <= at_step, turns / f0_hz, step_s + (turns - at_step) / f1_hz)
+
+
+def test_rotation_runs_cut_out_a_speed_step_and_keep_any_constant_acceleration():
+    """A constant acceleration is a quadratic angle, which the cubic through four pulses
+    reproduces: no pulse is cut however fast the speed changes per revolution (60 -> 660 rpm
+    over 6 revolutions); a step in speed inside revolution k (pulse k to k + 1) is cut out, and
+    with it at most the three revolutions on either side (the pulses whose cubic spans it)."""
+    f0, rate = 1.0, 10.0                           # Hz, Hz/s: 1 -> 11 Hz in 1 s
+    t = (-f0 + np.sqrt(f0 ** 2 + 2 * rate * np.arange(7))) / rate
+    assert rotation_runs(t, 1 / FS) == [slice(0, 7)]
+    pulses = step_pulses(25.0, 10.0, 1.01, 60)     # the step in the revolution from 1.00 s
+    k = int(np.searchsorted(pulses, 1.01)) - 1     # pulse k before the step, k + 1 after
+    first, second = rotation_runs(pulses, 1 / FS)
+    assert k - 3 <= first.stop - 1 <= k < k + 1 <= second.start <= k + 4
+    assert second.stop == len(pulses)
+    # a step of 2 % (25 -> 24.5 Hz) is still one: 4.3 samples off the cubic
+    assert len(rotation_runs(step_pulses(25.0, 24.5, 1.01, 60), 1 / FS)) == 2
+
+
+def test_rotation_runs_keep_pulses_within_their_own_timing_error():
+    """Pulses timed only to a sample (0/1 pulses: their edges anywhere within one sample
+    interval) and pulses with Gaussian jitter are smooth rotation within the bound of the
+    defect that error gives (4/3 of the resolution; 5 standard deviations of the jitter's);
+    told no timing error, the jittered pulses are cut."""
+    rng = np.random.default_rng(3)
+    exact = (np.arange(2000) + 0.37) / 24.83        # a revolution of 1031 samples
+    timed = np.ceil(exact * FS) / FS - 0.5 / FS     # the crossing of a 0/1 pulse
+    assert rotation_runs(timed, 1 / FS, resolution_s=1 / FS) == [slice(0, 2000)]
+    jittered = exact + rng.normal(0.0, 2e-5, exact.size)       # 0.51 samples
+    assert rotation_runs(jittered, 1 / FS, jitter_s=2e-5) == [slice(0, 2000)]
+    assert len(rotation_runs(jittered, 1 / FS)) > 1
+    assert rotation_runs(exact, 1 / FS) == [slice(0, 2000)]
+
+
+def test_known_runs_and_revolution_samples_measure_each_run_apart():
+    """NaN separates runs of known angle; the samples per revolution are those of each run,
+    the gap not counted as a revolution."""
+    angle = np.concatenate((np.arange(3000) * 2 * math.pi / 1000, [np.nan] * 500,
+                            50.0 + np.arange(4000) * 2 * math.pi / 2000, [np.nan], [1.0]))
+    assert known_runs(angle) == [slice(0, 3000), slice(3500, 7500)]
+    fewest, most = revolution_samples(angle)
+    assert fewest == pytest.approx(1000) and most == pytest.approx(2000)
+    with pytest.raises(ParameterError, match="angle_rad"):
+        revolution_samples(np.array([np.nan, 1.0, np.nan]))

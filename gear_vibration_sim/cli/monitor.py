@@ -8,8 +8,10 @@ override the file's configuration. The gear's number of teeth (its mesh order) f
 
 The shaft angle of the chosen gear comes from the once-per-revolution tachometer channel
 ``tacho_<gear>`` when the run has one, as a real pipeline would (the sensor chain's
-tachometers, docs/sensor.md), else from the model's true angle ``<gear>_angle_rad`` (wrapped to
-[0, 2π)); ``--true-angle`` uses the true angle even when there is a tachometer. The signal
+tachometers, docs/sensor.md; the revolutions of a speed step or a stop, where pulses cannot
+show the angle, cut out: no block spans them), else from the model's true angle
+``<gear>_angle_rad`` (wrapped to [0, 2π)); ``--true-angle`` uses the true angle even when there
+is a tachometer. The signal
 (``--channel``, by default the best vibration channel the run has, :data:`VIBRATION_CHANNELS`)
 is resampled on that angle and cut into consecutive blocks of ``--revolutions`` whole
 revolutions, from the first whole revolution after the run's start-up transient
@@ -24,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import warnings
 import zipfile
@@ -175,17 +178,20 @@ def vibration_channel(channels: list[str], requested: str | None) -> str:
 
 
 def gear_angle(run: Run, source: str, jitter_s: float) -> np.ndarray:
-    """The gear's shaft angle per sample (rad; NaN where tachometer pulses do not reach): the
+    """The gear's shaft angle per sample (rad; NaN where it is not known: before the first and
+    after the last tachometer pulse, and in the revolutions of a speed step or a stop): the
     angle channel, or the tachometer's pulses freed of their jitter ``jitter_s`` (s, the run's
-    ``tacho_jitter_s``; ``monitoring.angle.smooth_pulse_times``). The sensor chain's pulse
-    edges ramp over ``sensor.TACHO_EDGE_SAMPLES`` (its docstring, item 5), so their
-    half-height crossings are the pulse instants, exact, ``sensor.TACHO_DELAY_SAMPLES`` sample
-    intervals late: that delay is taken off. A channel of 0/1 pulses (its samples all at its
-    two levels) is timed to a sample, and that error smoothed too.
+    ``tacho_jitter_s``; ``monitoring.angle.smooth_pulse_times``) in each run of smooth rotation
+    (``monitoring.angle.rotation_runs``), pulse i at 2π·i. The sensor chain's pulse edges ramp
+    over ``sensor.TACHO_EDGE_SAMPLES`` (its docstring, item 5), so their half-height crossings
+    are the pulse instants, exact, ``sensor.TACHO_DELAY_SAMPLES`` sample intervals late: that
+    delay is taken off. A channel of 0/1 pulses (its samples all at its two levels) is timed to
+    a sample, and that error smoothed too.
     """
     from gear_vibration_sim.monitoring.angle import (
         angle_from_pulses,
         pulse_times,
+        rotation_runs,
         smooth_pulse_times,
     )
     from gear_vibration_sim.sensor import TACHO_DELAY_SAMPLES
@@ -196,10 +202,21 @@ def gear_angle(run: Run, source: str, jitter_s: float) -> np.ndarray:
     pulses = pulse_times(time_s, tacho)
     interval_s = float(np.median(np.diff(time_s))) if time_s.size > 1 else 0.0
     levels = (tacho == tacho.min()) | (tacho == tacho.max())
-    if np.all(levels):                # 0/1 pulses: timed to a sample
-        return angle_from_pulses(time_s, smooth_pulse_times(pulses, interval_s, jitter_s))
-    return angle_from_pulses(time_s, smooth_pulse_times(pulses - TACHO_DELAY_SAMPLES * interval_s,
-                                                        0.0, jitter_s))
+    resolution_s = interval_s if np.all(levels) else 0.0     # 0/1 pulses: timed to a sample
+    if resolution_s == 0.0:
+        pulses = pulses - TACHO_DELAY_SAMPLES * interval_s
+    runs = rotation_runs(pulses, interval_s, resolution_s, jitter_s)
+    if not runs:
+        raise GearVibrationError(f"{run.path}: the {pulses.size} pulses of {source} hold no "
+                                 "revolution of smooth rotation between two pulses: the shaft "
+                                 "angle is not known anywhere")
+    angle = np.full(time_s.shape, np.nan)
+    for piece in runs:
+        smooth = smooth_pulse_times(pulses[piece], resolution_s, jitter_s)
+        inside = (time_s >= smooth[0]) & (time_s <= smooth[-1])
+        angle[inside] = (angle_from_pulses(time_s[inside], smooth)
+                         + 2 * math.pi * piece.start)
+    return angle
 
 
 def run(args: argparse.Namespace) -> int:
@@ -235,15 +252,14 @@ def run(args: argparse.Namespace) -> int:
     pair = GearPair.from_config(cfg)
     teeth = pair.teeth_1 if args.gear == "driving" else pair.teeth_2
     angle = gear_angle(recording, source, cfg["tacho_jitter_s"])
-    known = np.isfinite(angle)     # a tachometer's angle: from its first to its last pulse
-    time_s, x, angle = (recording.column("time_s")[known], recording.column(channel)[known],
-                        angle[known])
+    time_s, x = recording.column("time_s"), recording.column(channel)
     settle_s = settling_time_s(cfg, housing=channel == VIBRATION_CHANNELS[0])
     whole = block_revolutions(time_s, angle, settle_s)
     if whole < args.revolutions:
         raise ParameterError("--revolutions", args.revolutions,
                              f"at most the {whole} whole revolutions of the {args.gear} gear "
-                             f"in the run after its start-up ({settle_s:.4g} s, "
+                             f"in one stretch of the run of known angle (none spans a speed "
+                             f"step) after its start-up ({settle_s:.4g} s, "
                              "monitor_settle_time_constants="
                              f"{cfg['monitor_settle_time_constants']:g}) with "
                              f"{MARGIN_SAMPLES} samples beyond each end")

@@ -19,6 +19,8 @@ comes from one of two sources a run may carry:
   times on the constant-speed line through their sample intervals when there is one
   (:func:`constant_speed_pulse_times`), else on a smooth curve (the shaft's inertia makes its
   speed smooth), so that this timing error does not smear the time-synchronous average.
+  :func:`rotation_runs` first cuts out the revolutions of a speed step or a stop, where the
+  pulses cannot show the angle.
 """
 
 from __future__ import annotations
@@ -118,6 +120,60 @@ def angle_from_pulses(time_s: np.ndarray, pulses_s: np.ndarray) -> np.ndarray:
                              f"{at:.6g} s", "pulses whose interpolated angle increases (a "
                              "speed that changes smoothly from one revolution to the next)")
     return np.where(inside, spline(t), np.nan)
+
+
+STEP_TOLERANCE_SAMPLES = 1.0
+"""Largest defect (sample intervals) of a pulse against the cubic through the four pulses
+around it that :func:`rotation_runs` takes for smooth rotation, beyond the pulses' own timing
+error. Measured at the defaults (25.6 kHz, exact pulse times): a constant speed or acceleration
+gives 1e-11 samples; a 1500 -> 3000 rpm ramp over 3 s 0.18 where it starts and ends; the
+default sine profile (1500 +- 100 rpm over 1 s) 0.19; a step of a ``steps`` profile 1500 ->
+600 rpm 270, -> 200 rpm 7700; a ramp 1500 -> 100 rpm over 1 s 8600 where it ends (100 rpm
+turns once in 0.6 s, over which the deceleration stops)."""
+
+
+def rotation_runs(pulses_s: np.ndarray, interval_s: float, resolution_s: float = 0.0,
+                  jitter_s: float = 0.0) -> list[slice]:
+    """The runs of consecutive pulses between which the shaft turns smoothly: the pulses of a
+    speed step or a stop, where no interpolation through once-per-revolution pulses can know
+    the angle, cut out.
+
+    :func:`angle_from_pulses` interpolates a cubic through the pulses, exact where the angle is
+    a cubic in time over a few revolutions. Pulse i's defect is its time's distance from where
+    the cubic of angle against time through pulses i - 2, i - 1, i + 1, i + 2 reaches 2π·i
+    (the Lagrange cubic's angle error there over the speed): 0 at any constant speed or
+    acceleration, large where the speed steps (a ``steps`` profile, a drive that trips) or
+    an acceleration changes within a slow revolution. A pulse whose defect exceeds
+    :data:`STEP_TOLERANCE_SAMPLES` sample intervals (``interval_s``) plus the bound of the
+    pulses' own timing error (timed to within ``resolution_s`` (s): its defect within 4/3 of
+    it, the weights 1, 2/3, 2/3, 1/6, 1/6 at constant speed; Gaussian jitter ``jitter_s`` (s):
+    5 standard deviations of its defect, sqrt(35/18) jitter each) has the four revolutions of
+    its cubic cut out; the first and last two pulses cannot be checked. Returns the slices of
+    ``pulses_s`` left, each of at least 2 pulses, in time order.
+    """
+    t = np.asarray(pulses_s, dtype=float)
+    n = t.size
+    cut = np.zeros(max(n - 1, 0), dtype=bool)     # cut[k]: revolution from pulse k to k + 1
+    if n >= 5:
+        i = np.arange(2, n - 2)
+        offsets = np.array([-2, -1, 1, 2])
+        nodes = t[i[:, None] + offsets]
+        weights = np.ones_like(nodes)              # Lagrange basis of each node at t_i
+        for j in range(4):
+            for m in range(4):
+                if m != j:
+                    weights[:, j] *= (t[i] - nodes[:, m]) / (nodes[:, j] - nodes[:, m])
+        defect_s = 0.5 * (t[i + 1] - t[i - 1]) * (weights @ offsets)
+        tolerance_s = (STEP_TOLERANCE_SAMPLES * interval_s + 4 / 3 * resolution_s
+                       + 5 * math.sqrt(35 / 18) * jitter_s)
+        for k in i[np.abs(defect_s) > tolerance_s]:
+            cut[k - 2:k + 2] = True
+    runs, start = [], 0
+    for k in [*np.flatnonzero(cut), n - 1]:
+        if k - start >= 1:
+            runs.append(slice(start, int(k) + 1))
+        start = int(k) + 1
+    return runs
 
 
 def constant_speed_pulse_times(pulses_s: np.ndarray, resolution_s: float,

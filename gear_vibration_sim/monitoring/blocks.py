@@ -34,6 +34,7 @@ from gear_vibration_sim.monitoring.tsa import (
     Components,
     check_resolution,
     complete_revolutions,
+    known_runs,
     points_per_revolution,
     resample_revolutions,
     samples_per_revolution,
@@ -86,6 +87,15 @@ class BlockMonitor:
         and the margins: the memory of a monitor does not grow with the run).
         """
         return int(self._angle.size)
+
+    def restart(self) -> None:
+        """Forget the samples fed so far that no block has used: the samples fed next do not
+        continue them (an angle not known in between), and the next block starts at the first
+        whole revolution fed with :data:`MARGIN_SAMPLES` samples before it (at or after
+        ``settle_s``). NA4's running variance continues.
+        """
+        self._time, self._x, self._angle = np.empty(0), np.empty(0), np.empty(0)
+        self._next = None
 
     def feed(self, time_s: np.ndarray, x: np.ndarray, angle_rad: np.ndarray) -> list[Block]:
         """Add samples (1-D arrays of equal length, times increasing and evenly spaced, angle in
@@ -153,14 +163,19 @@ def _first_sample(time_s: np.ndarray, settle_s: float) -> int:
 
 def block_revolutions(time_s: np.ndarray, angle_rad: np.ndarray, settle_s: float = 0.0) -> int:
     """Whole revolutions of a recorded signal (times and shaft angle per sample, the angle
-    wrapped or not) that blocks can be made of: from the first whole revolution at or after
-    ``settle_s`` to the last with :data:`MARGIN_SAMPLES` samples after it (the rule of
+    wrapped or not, NaN where not known) that one block can be made of: in the run of known
+    angle (:func:`~.tsa.known_runs`) that has the most, from its first whole revolution at or
+    after ``settle_s`` to its last with :data:`MARGIN_SAMPLES` samples after it (the rule of
     :class:`BlockMonitor`).
     """
-    angle = np.unwrap(np.asarray(angle_rad, dtype=float))
-    usable = angle[_first_sample(np.asarray(time_s, dtype=float), settle_s):
-                   angle.size - MARGIN_SAMPLES]
-    return complete_revolutions(usable)[1] if usable.size >= 2 else 0
+    time_s, angle_rad = np.asarray(time_s, dtype=float), np.asarray(angle_rad, dtype=float)
+    whole = 0
+    for run in known_runs(angle_rad):
+        angle = np.unwrap(angle_rad[run])
+        usable = angle[_first_sample(time_s[run], settle_s):angle.size - MARGIN_SAMPLES]
+        if usable.size >= 2:
+            whole = max(whole, complete_revolutions(usable)[1])
+    return whole
 
 
 def monitor_signal(time_s: np.ndarray, x: np.ndarray, angle_rad: np.ndarray, teeth: int,
@@ -168,9 +183,16 @@ def monitor_signal(time_s: np.ndarray, x: np.ndarray, angle_rad: np.ndarray, tee
                    shaft_orders: int = SHAFT_ORDERS, settle_s: float = 0.0) -> list[Block]:
     """Every complete block of a recorded signal (``points`` per revolution: by default for the
     run's slowest revolution, :func:`~.tsa.samples_per_revolution`), the first starting at or
-    after ``settle_s``.
+    after ``settle_s``. Samples whose angle is NaN (not known: a tachometer's speed steps and
+    stops, ``angle.rotation_runs``) are left out and no block spans them: each run of known
+    angle (:func:`~.tsa.known_runs`) is fed on its own (:meth:`BlockMonitor.restart`).
     """
     if points is None:
         points = points_per_revolution(samples_per_revolution(angle_rad), teeth)
+    time_s, x, angle_rad = (np.asarray(a, dtype=float) for a in (time_s, x, angle_rad))
     monitor = BlockMonitor(teeth, points, revolutions, shaft_orders, settle_s)
-    return monitor.feed(time_s, x, angle_rad)
+    blocks = []
+    for run in known_runs(angle_rad):
+        blocks += monitor.feed(time_s[run], x[run], angle_rad[run])
+        monitor.restart()
+    return blocks

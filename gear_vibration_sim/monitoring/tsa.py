@@ -137,22 +137,40 @@ a speed profile that dips to 23 rpm for a moment sets them for the whole run (10
 revolutions of 2^16 points: 0.04 s a block against 0.002 at 1024)."""
 
 
+def known_runs(angle_rad: np.ndarray) -> list[slice]:
+    """The maximal runs of consecutive finite values of an angle series (NaN: not known, as
+    between the runs of smooth rotation a tachometer gives, ``angle.rotation_runs``), each of
+    at least 2 samples.
+    """
+    known = np.concatenate(([False], np.isfinite(np.asarray(angle_rad, dtype=float)), [False]))
+    edges = np.flatnonzero(known[1:] != known[:-1]).reshape(-1, 2)
+    return [slice(int(a), int(b)) for a, b in edges if b - a >= 2]
+
+
 def revolution_samples(angle_rad: np.ndarray) -> tuple[float, float]:
     """(fewest, most) time samples of a whole revolution of an angle series, wrapped or not: of
-    its shortest and longest whole revolution counted from its first sample (fractional,
-    interpolated at the revolution boundaries), the run's fastest and slowest; with fewer than
-    two revolution boundaries both 2π over its median step.
+    its shortest and longest whole revolution counted from the first sample of each run of
+    known angle (:func:`known_runs`; fractional, interpolated at the revolution boundaries),
+    the run's fastest and slowest; a run with fewer than two revolution boundaries counts 2π
+    over its median step.
     """
-    step = np.mod(np.diff(np.asarray(angle_rad, dtype=float)), 2 * math.pi)
-    if step.size == 0:
-        raise ParameterError("angle_rad", "one sample", "at least 2 samples")
-    turns = np.concatenate(([0.0], np.cumsum(step))) / (2 * math.pi)
-    boundaries = np.arange(0, math.floor(turns[-1]) + 1)
-    if boundaries.size < 2:
-        median = 2 * math.pi / float(np.median(step))
-        return median, median
-    lengths = np.diff(np.interp(boundaries, turns, np.arange(turns.size, dtype=float)))
-    return float(np.min(lengths)), float(np.max(lengths))
+    angle = np.asarray(angle_rad, dtype=float)
+    runs = known_runs(angle)
+    if not runs:
+        raise ParameterError("angle_rad", f"{angle.size} samples, "
+                             f"{int(np.isfinite(angle).sum())} known",
+                             "at least 2 consecutive samples of known angle")
+    fewest, most = math.inf, 0.0
+    for run in runs:
+        step = np.mod(np.diff(angle[run]), 2 * math.pi)
+        turns = np.concatenate(([0.0], np.cumsum(step))) / (2 * math.pi)
+        boundaries = np.arange(0, math.floor(turns[-1]) + 1)
+        if boundaries.size < 2:
+            lengths = np.array([2 * math.pi / float(np.median(step))])
+        else:
+            lengths = np.diff(np.interp(boundaries, turns, np.arange(turns.size, dtype=float)))
+        fewest, most = min(fewest, float(lengths.min())), max(most, float(lengths.max()))
+    return fewest, most
 
 
 def samples_per_revolution(angle_rad: np.ndarray) -> float:
