@@ -101,6 +101,11 @@ docs/faults.md). The torsional model reports y1 = y2 = 0. Then the sensor chain'
 :data:`sensor.SENSOR_CHANNELS` (``housing_acceleration_m_s2``, ``tacho_driving``,
 ``tacho_driven``; docs/sensor.md), fed by the bearing reaction forces at every RK4 step."""
 
+VIBRATION_CHANNELS = ("housing_acceleration_m_s2", "y1_acceleration_m_s2")
+"""Vibration channels in order of preference for condition monitoring (``monitor``'s default
+``--channel``, the node's live monitor): the sensor chain's housing accelerometer, else the
+driving gear's bearing acceleration along the line of action."""
+
 STABLE_STEP = 2.0
 """Largest h × (highest natural frequency) a :class:`Stepper` accepts (RK4's stability limit on
 an undamped oscillator is 2.83; accuracy wants far less: the default setup runs at ~0.6)."""

@@ -40,14 +40,12 @@ import numpy as np
 from gear_vibration_sim import params
 from gear_vibration_sim.cli.common import add_param_options, atomic_output, require_suffix
 from gear_vibration_sim.errors import GearVibrationError, ParameterError, require_finite
+from gear_vibration_sim.integrate import VIBRATION_CHANNELS, settling_time_s
 
 NAME = "monitor"
 HELP = ("condition-monitoring indicators of a run (RMS, kurtosis, crest factor, FM0, FM4, NA4, "
         "M6A, energy ratio, sideband level), one CSV row per block of N revolutions of a gear")
 
-VIBRATION_CHANNELS = ("housing_acceleration_m_s2", "y1_acceleration_m_s2")
-"""Vibration channels in order of preference; the default ``--channel`` is the first the run
-has: the housing accelerometer of the sensor chain, else the driving gear's bearing."""
 DEFAULT_REVOLUTIONS = 10
 FORMATS = (".mcap", ".npz", ".csv")
 
@@ -221,7 +219,6 @@ def gear_angle(run: Run, source: str, jitter_s: float) -> np.ndarray:
 
 def run(args: argparse.Namespace) -> int:
     from gear_vibration_sim.geometry import GearPair
-    from gear_vibration_sim.integrate import settling_time_s
     from gear_vibration_sim.monitoring import NAMES, monitor_signal
     from gear_vibration_sim.monitoring.blocks import block_revolutions
     from gear_vibration_sim.monitoring.tsa import (

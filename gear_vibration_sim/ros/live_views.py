@@ -24,15 +24,11 @@ import numpy as np
 
 from gear_vibration_sim.analysis.signals import Spectrum, amplitude_spectrum
 from gear_vibration_sim.geometry import GearPair
-from gear_vibration_sim.integrate import settling_time_s
+from gear_vibration_sim.integrate import VIBRATION_CHANNELS, settling_time_s
 from gear_vibration_sim.model import System
 from gear_vibration_sim.monitoring import NAMES, Block, BlockMonitor
 from gear_vibration_sim.monitoring.tsa import points_per_revolution
 from gear_vibration_sim.profiles import Profile, speed_profile
-
-VIBRATION_CHANNELS = ("housing_acceleration_m_s2", "y1_acceleration_m_s2")
-"""Vibration channels in order of preference: the housing accelerometer of the sensor chain,
-else the driving gear's bearing acceleration along the line of action."""
 
 ANGLE_CHANNELS = ("driving_angle_rad", "driven_angle_rad", "tacho_driving", "tacho_driven")
 """Shaft-angle and tachometer channels ``vibration`` carries when the waveform has them."""
