@@ -57,7 +57,6 @@ from report import cpu_seconds  # benchmarks/report.py: the script's folder is o
 from std_msgs.msg import Float64MultiArray
 
 from gear_vibration_sim import fleet_config, integrate, params
-from gear_vibration_sim.ros import live_views
 from gear_vibration_sim.ros.stream import SensorStream
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -98,7 +97,7 @@ def load() -> str:
 
 def sensor_only() -> str:
     """``time_s``, the vibration channel, ``tacho_driving`` if the waveform has it."""
-    chosen = ["time_s", live_views.vibration_channel(integrate.CHANNELS)]
+    chosen = ["time_s", integrate.vibration_channel(integrate.CHANNELS)]
     return ",".join(chosen + [c for c in ("tacho_driving",) if c in integrate.CHANNELS])
 
 

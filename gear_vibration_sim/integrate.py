@@ -106,6 +106,15 @@ VIBRATION_CHANNELS = ("housing_acceleration_m_s2", "y1_acceleration_m_s2")
 ``--channel``, the node's live monitor): the sensor chain's housing accelerometer, else the
 driving gear's bearing acceleration along the line of action."""
 
+
+def vibration_channel(channels: Sequence[str]) -> str:
+    """The first of :data:`VIBRATION_CHANNELS` in ``channels`` (ValueError if none is)."""
+    for name in VIBRATION_CHANNELS:
+        if name in channels:
+            return name
+    raise ValueError(f"no vibration channel ({', '.join(VIBRATION_CHANNELS)}) among "
+                     f"{', '.join(channels)}")
+
 STABLE_STEP = 2.0
 """Largest h × (highest natural frequency) a :class:`Stepper` accepts (RK4's stability limit on
 an undamped oscillator is 2.83; accuracy wants far less: the default setup runs at ~0.6)."""

@@ -189,7 +189,7 @@ def _live_blocks(cfg, seconds):
 
     stepper = Stepper(cfg)
     monitor = live_views.driving_gear_monitor(cfg, CHANNELS, stepper.system)
-    channel = CHANNELS.index(live_views.vibration_channel(CHANNELS))
+    channel = CHANNELS.index(integrate.vibration_channel(CHANNELS))
     blocks, run = [], []
     for _ in range(math.ceil(seconds * FS / 512)):
         rows = stepper.advance(512)

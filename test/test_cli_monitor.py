@@ -80,7 +80,8 @@ def test_monitor_writes_one_row_per_block_and_sees_the_fault(tmp_path, suffix):
     assert main(["monitor", str(healthy), "--gear", "driving", "--out", str(ok)]) == 0
     faulty, good = table(out), table(ok)
     assert set(REQUIRED) <= set(faulty)
-    assert list(faulty) == ["start_s", "end_s", "first_revolution", "revolutions", *NAMES]
+    assert list(faulty) == ["start_s", "end_s", "first_revolution", "revolutions",
+                            "shaft_speed_rpm", *NAMES]
     # 2 s at 25 rev/s: 49 whole revolutions (the 50th ends after the last sample), those from
     # the first after the start-up in blocks of 10
     first = first_settled(DRIVING_HZ)
@@ -121,6 +122,7 @@ def test_the_driven_gear_averages_out_the_driving_gears_fault(tmp_path):
     driven_hz = DRIVING_HZ * Z1 / Z2          # 2 s: 30.6 revolutions
     assert len(driven["fm4"]) == (30 - first_settled(driven_hz)) // 5 >= 5
     assert np.all(driven["fm4"] < 5)
+    np.testing.assert_allclose(driven["shaft_speed_rpm"], 60 * driven_hz, rtol=1e-9)
 
 
 def test_teeth_come_from_the_files_configuration_or_set(tmp_path):
@@ -372,6 +374,7 @@ def test_a_speed_step_is_cut_out_of_the_tachometer_blocks(tmp_path):
     after = a["start_s"] > 2.5
     steady = b["end_s"] < 1.5
     assert np.count_nonzero(after) >= 3 and np.count_nonzero(steady) >= 3
+    np.testing.assert_allclose(a["shaft_speed_rpm"][after], 1500.0, rtol=1e-6)
     for name in ("rms", "kurtosis", "crest_factor", "fm0", "fm4", "na4", "m6a"):
         np.testing.assert_allclose(a[name][after], np.mean(b[name][steady]), rtol=0.02,
                                    err_msg=name)

@@ -20,8 +20,9 @@ import pytest
 from mcap.reader import make_reader
 
 from gear_vibration_sim import integrate, params
+from gear_vibration_sim.monitoring import FIELDS
 from gear_vibration_sim.recordings.typestore import TYPESTORE
-from gear_vibration_sim.ros.live_views import INDICATOR_FIELDS, MONITOR_ANGLE
+from gear_vibration_sim.ros.live_views import MONITOR_ANGLE
 from gear_vibration_sim.ros.offline import record_run
 
 LAYOUT = Path(__file__).resolve().parents[1] / "config" / "foxglove" / "gear_vibration.json"
@@ -119,7 +120,7 @@ def test_the_spectrum_plot_covers_every_bin_with_the_index_in_hz(recording):
 def test_indicator_series_are_labelled_with_their_field():
     for series in PANELS["Plot!indicators"]["paths"]:
         index = int(re.fullmatch(r"/condition_indicators\.data\[(\d+)\]", series["value"])[1])
-        assert series["label"] == INDICATOR_FIELDS[index]
+        assert series["label"] == FIELDS[index]
 
 
 @pytest.mark.parametrize("panel", DIAGNOSTIC_PANELS)

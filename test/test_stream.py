@@ -295,8 +295,8 @@ needs_angle = pytest.mark.skipif(
 
 @needs_angle
 def test_indicators_once_per_block_as_the_whole_run_gives_them():
-    from gear_vibration_sim.monitoring import NAMES, monitor_signal
-    from gear_vibration_sim.ros.live_views import INDICATOR_FIELDS, vibration_channel
+    from gear_vibration_sim.integrate import vibration_channel
+    from gear_vibration_sim.monitoring import FIELDS, NAMES, monitor_signal
 
     revolutions = 5
     cfg = params.updated(CFG, {"monitor_revolutions": revolutions})
@@ -313,11 +313,12 @@ def test_indicators_once_per_block_as_the_whole_run_gives_them():
     assert whole[0].start_s >= stream.monitor.settle_s > 0
     assert len(whole) >= len(numeric)   # the live ones wait for the interpolation's margin
     for msg, status, block in zip(numeric, statuses, whole[:len(numeric)], strict=True):
-        assert msg.message.layout.dim[0].label.split(",") == list(INDICATOR_FIELDS)
-        values = dict(zip(INDICATOR_FIELDS, msg.message.data, strict=True))
+        assert msg.message.layout.dim[0].label.split(",") == list(FIELDS)
+        values = dict(zip(FIELDS, msg.message.data, strict=True))
         text = {kv.key: float(kv.value) for kv in status.values}
         assert values["first_revolution"] == block.first_revolution
         assert values["revolutions"] == revolutions
+        assert values["shaft_speed_rpm"] == pytest.approx(CFG["speed_rpm"], rel=1e-9)
         for name in NAMES:
             expected = getattr(block.indicators, name)
             assert values[name] == pytest.approx(expected, rel=1e-9, nan_ok=True)

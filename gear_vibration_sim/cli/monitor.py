@@ -40,7 +40,7 @@ import numpy as np
 from gear_vibration_sim import params
 from gear_vibration_sim.cli.common import add_param_options, atomic_output, require_suffix
 from gear_vibration_sim.errors import GearVibrationError, ParameterError, require_finite
-from gear_vibration_sim.integrate import VIBRATION_CHANNELS, settling_time_s
+from gear_vibration_sim.integrate import VIBRATION_CHANNELS, settling_time_s, vibration_channel
 
 NAME = "monitor"
 HELP = ("condition-monitoring indicators of a run (RMS, kurtosis, crest factor, FM0, FM4, NA4, "
@@ -157,9 +157,10 @@ def angle_source(channels: list[str], gear: str, path: Path, true_angle: bool = 
         f"{', '.join(channels)}")
 
 
-def vibration_channel(channels: list[str], requested: str | None) -> str:
-    """``requested``, or the first of :data:`VIBRATION_CHANNELS` the run has. The time, the
-    shaft angles and the tachometers are no signal to monitor.
+def signal_channel(channels: list[str], requested: str | None) -> str:
+    """``requested``, or the first of :data:`VIBRATION_CHANNELS` the run has
+    (``integrate.vibration_channel``). The time, the shaft angles and the tachometers are no
+    signal to monitor.
     """
     if requested is not None:
         signals = [c for c in channels if c != "time_s" and not c.endswith("_angle_rad")
@@ -168,11 +169,12 @@ def vibration_channel(channels: list[str], requested: str | None) -> str:
             raise ParameterError("--channel", requested,
                                  f"one of the run's signal channels: {', '.join(signals)}")
         return requested
-    for name in VIBRATION_CHANNELS:
-        if name in channels:
-            return name
-    raise ParameterError("--channel", None, f"a channel of the run (it has none of "
-                         f"{', '.join(VIBRATION_CHANNELS)}): {', '.join(channels)}")
+    try:
+        return vibration_channel(channels)
+    except ValueError:
+        raise ParameterError("--channel", None, f"a channel of the run (it has none of "
+                             f"{', '.join(VIBRATION_CHANNELS)}): {', '.join(channels)}"
+                             ) from None
 
 
 def gear_angle(run: Run, source: str, jitter_s: float) -> np.ndarray:
@@ -219,7 +221,7 @@ def gear_angle(run: Run, source: str, jitter_s: float) -> np.ndarray:
 
 def run(args: argparse.Namespace) -> int:
     from gear_vibration_sim.geometry import GearPair
-    from gear_vibration_sim.monitoring import NAMES, monitor_signal
+    from gear_vibration_sim.monitoring import FIELDS, NAMES, monitor_signal
     from gear_vibration_sim.monitoring.blocks import block_revolutions
     from gear_vibration_sim.monitoring.tsa import (
         MARGIN_SAMPLES,
@@ -235,7 +237,7 @@ def run(args: argparse.Namespace) -> int:
     def select(channels: list[str]) -> list[str]:
         if "time_s" not in channels:
             raise GearVibrationError(f"{args.run} has no 'time_s' channel")
-        return ["time_s", vibration_channel(channels, args.channel),
+        return ["time_s", signal_channel(channels, args.channel),
                 angle_source(channels, args.gear, args.run, args.true_angle)]
 
     recording = read_run(args.run, select, args.topic)
@@ -270,16 +272,15 @@ def run(args: argparse.Namespace) -> int:
     points = points_per_revolution(most, teeth)
     blocks = monitor_signal(time_s, x, angle, teeth, args.revolutions, points,
                             settle_s=settle_s)
-    table = np.array([[b.start_s, b.end_s, b.first_revolution, b.revolutions,
-                       *(getattr(b.indicators, n) for n in NAMES)] for b in blocks])
-    header = ",".join(("start_s", "end_s", "first_revolution", "revolutions", *NAMES))
+    table = np.array([b.values() for b in blocks])
+    header = ",".join(FIELDS)
     figure = None
     if args.plot is not None:
         from gear_vibration_sim import plots
 
         last = blocks[-1].components
         figure = plots.monitoring_figure(
-            table[:, 0], {n: table[:, 4 + i] for i, n in enumerate(NAMES)},
+            table[:, 0], {n: table[:, FIELDS.index(n)] for n in NAMES},
             np.arange(points) * teeth / points, last.tsa, last.residual, unit=channel,
             title=f"{args.run.name}: {args.gear} gear ({teeth} teeth), {channel}, "
                   f"{args.revolutions} revolutions per block")

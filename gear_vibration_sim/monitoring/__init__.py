@@ -16,7 +16,7 @@ angle of the monitored gear at each sample, and the gear's number of teeth.
 See docs/monitoring.md.
 """
 
-from gear_vibration_sim.monitoring.blocks import Block, BlockMonitor, monitor_signal
+from gear_vibration_sim.monitoring.blocks import FIELDS, Block, BlockMonitor, monitor_signal
 from gear_vibration_sim.monitoring.indicators import NAMES, Indicators
 
-__all__ = ["NAMES", "Block", "BlockMonitor", "Indicators", "monitor_signal"]
+__all__ = ["FIELDS", "NAMES", "Block", "BlockMonitor", "Indicators", "monitor_signal"]

@@ -27,7 +27,12 @@ import numpy as np
 
 from gear_vibration_sim.errors import ParameterError, require_finite
 from gear_vibration_sim.monitoring.angle import check_increasing
-from gear_vibration_sim.monitoring.indicators import Indicators, central_moment, indicators
+from gear_vibration_sim.monitoring.indicators import (
+    NAMES,
+    Indicators,
+    central_moment,
+    indicators,
+)
 from gear_vibration_sim.monitoring.tsa import (
     MARGIN_SAMPLES,
     SHAFT_ORDERS,
@@ -53,6 +58,24 @@ class Block:
     end_s: float
     indicators: Indicators
     components: Components
+
+    @property
+    def shaft_speed_rpm(self) -> float:
+        """The gear's mean speed over the block (rpm): its revolutions over their duration."""
+        return 60.0 * self.revolutions / (self.end_s - self.start_s)
+
+    def values(self) -> tuple[float, ...]:
+        """The block as :data:`FIELDS`."""
+        return (self.start_s, self.end_s, float(self.first_revolution),
+                float(self.revolutions), self.shaft_speed_rpm,
+                *(float(getattr(self.indicators, name)) for name in NAMES))
+
+
+FIELDS: tuple[str, ...] = ("start_s", "end_s", "first_revolution", "revolutions",
+                           "shaft_speed_rpm", *NAMES)
+"""One block's values in order (:meth:`Block.values`): its span (s on the run's clock), its
+first revolution and revolutions, the gear's mean speed, then the indicators: the columns of
+``gear-vibration-sim monitor`` and the node's ``condition_indicators``."""
 
 
 class BlockMonitor:

@@ -11,8 +11,8 @@ of the driving gear block by block.
 - :func:`driving_gear_monitor`: a :class:`~gear_vibration_sim.monitoring.BlockMonitor` on the
   driving gear (its teeth, ``monitor_revolutions`` per block, the first block after the run's
   start-up transient, ``integrate.settling_time_s``), or None when off or when the
-  waveform has no ``driving_angle_rad``; :func:`block_values` lays a block out as
-  :data:`INDICATOR_FIELDS` (the columns of ``gear-vibration-sim monitor``).
+  waveform has no ``driving_angle_rad``; its blocks are laid out as
+  ``monitoring.FIELDS`` (``Block.values``: the columns of ``gear-vibration-sim monitor``).
 """
 
 from __future__ import annotations
@@ -24,9 +24,9 @@ import numpy as np
 
 from gear_vibration_sim.analysis.signals import Spectrum, amplitude_spectrum
 from gear_vibration_sim.geometry import GearPair
-from gear_vibration_sim.integrate import VIBRATION_CHANNELS, settling_time_s
+from gear_vibration_sim.integrate import VIBRATION_CHANNELS, settling_time_s, vibration_channel
 from gear_vibration_sim.model import System
-from gear_vibration_sim.monitoring import NAMES, Block, BlockMonitor
+from gear_vibration_sim.monitoring import BlockMonitor
 from gear_vibration_sim.monitoring.tsa import points_per_revolution
 from gear_vibration_sim.profiles import Profile, speed_profile
 
@@ -35,20 +35,6 @@ ANGLE_CHANNELS = ("driving_angle_rad", "driven_angle_rad", "tacho_driving", "tac
 
 MONITOR_ANGLE = "driving_angle_rad"
 """The channel the live monitor resamples on (the driving gear's angle, wrapped to [0, 2π))."""
-
-INDICATOR_FIELDS: tuple[str, ...] = ("start_s", "end_s", "first_revolution", "revolutions",
-                                     *NAMES)
-"""One block's values in order: its span (simulated s), revolutions, then the indicators."""
-
-
-def vibration_channel(channels: Sequence[str]) -> str:
-    """The first of :data:`VIBRATION_CHANNELS` in ``channels``."""
-    for name in VIBRATION_CHANNELS:
-        if name in channels:
-            return name
-    raise ValueError(f"no vibration channel ({', '.join(VIBRATION_CHANNELS)}) among "
-                     f"{', '.join(channels)}")
-
 
 def view_channels(channels: Sequence[str]) -> tuple[str, ...]:
     """The ``vibration`` topic's channels (module docstring): vibration first, so a plot of
@@ -131,9 +117,3 @@ def monitor_points(cfg: Mapping[str, Any], speed: Profile) -> int:
     """
     return points_per_revolution(cfg["sample_rate_hz"] * 60.0 / speed.lowest,
                                  GearPair.from_config(cfg).teeth_1)
-
-
-def block_values(block: Block) -> tuple[float, ...]:
-    """A block as :data:`INDICATOR_FIELDS`."""
-    return (block.start_s, block.end_s, float(block.first_revolution), float(block.revolutions),
-            *(float(getattr(block.indicators, name)) for name in NAMES))

@@ -28,7 +28,7 @@ Topics (node-relative unless absolute; SI units):
   at k × df, df = fs / round(fs) ≈ 1 Hz, named in the label (:func:`messages.spectrum`).
 - ``condition_indicators`` (``std_msgs/Float64MultiArray``): when a block of
   ``monitor_revolutions`` revolutions of the driving gear completes, its values
-  (:data:`live_views.INDICATOR_FIELDS`, labelled); the same on ``/diagnostics`` as the status
+  (``monitoring.FIELDS``, labelled); the same on ``/diagnostics`` as the status
   ``<node>: condition indicators``. Off when ``monitor_revolutions`` = 0 or the waveform has
   no ``driving_angle_rad``.
 - ``/clock`` (``rosgraph_msgs/Clock``): simulated time, every tick when ``time_scale`` ≠ 1.
@@ -59,7 +59,7 @@ from std_msgs.msg import Float64MultiArray
 
 from gear_vibration_sim import faults, integrate
 from gear_vibration_sim.errors import NumericalError
-from gear_vibration_sim.monitoring import Block, BlockMonitor
+from gear_vibration_sim.monitoring import FIELDS, Block, BlockMonitor
 from gear_vibration_sim.params import NODE_NAME
 from gear_vibration_sim.ros import live_views, messages
 
@@ -285,8 +285,7 @@ class SensorStream:
 
     def _indicators(self, block: Block, t_ns: int) -> list[Outgoing]:
         """``condition_indicators`` and its ``/diagnostics`` status for one block."""
-        values = live_views.block_values(block)
-        fields = live_views.INDICATOR_FIELDS
+        values, fields = block.values(), FIELDS
         status = messages.diagnostics(
             t_ns, f"{self.node_name}: condition indicators", self.node_name, "OK",
             f"driving gear, revolutions {block.first_revolution}..."
