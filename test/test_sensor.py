@@ -318,6 +318,25 @@ def test_tacho_jitter_has_the_set_standard_deviation_and_is_reproducible():
     assert not np.allclose(crossings, other)
 
 
+def test_a_jitter_larger_than_the_pulse_loses_no_pulse():
+    """Every crossing gives a pulse on the channel, however early its jitter puts it: a pulse
+    that would start more than a sample before its detection is drawn from the sample before
+    (its half-height crossing at the detection sample), else at its jittered instant. Before,
+    such pulses were cut at the detection sample and lost when they ended before it: at a
+    jitter of 5 pulse widths, 1 ms, 41 of these 75 were drawn; at 0.2 ms, 63."""
+    from gear_vibration_sim.monitoring.angle import pulse_times
+
+    fs, width, sigma = 25600.0, 2e-4, 1e-3
+    t = np.arange(int(3 * fs)) / fs
+    angle = np.mod(2 * np.pi * 25.0 * t + 0.3, 2 * np.pi)
+    pulses, crossings = run_tacho(make(tacho_pulse_width_s=width, tacho_jitter_s=sigma,
+                                       noise_seed=5), angle, [len(t)])
+    detected = np.ceil((np.arange(1, 76) - 0.3 / (2 * np.pi)) / 25.0 * fs)   # first sample past
+    drawn = np.maximum(crossings * fs, detected - 1)
+    assert crossings.size == 75 and np.count_nonzero(crossings * fs < detected - 1) > 20
+    np.testing.assert_allclose(pulse_times(t, pulses) * fs, drawn + 1, rtol=0, atol=1e-6)
+
+
 # --- streaming ---------------------------------------------------------------------------------
 
 def test_every_channel_is_the_same_whatever_the_chunking():
