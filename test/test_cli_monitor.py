@@ -81,7 +81,7 @@ def test_monitor_writes_one_row_per_block_and_sees_the_fault(tmp_path, suffix):
     faulty, good = table(out), table(ok)
     assert set(REQUIRED) <= set(faulty)
     assert list(faulty) == ["start_s", "end_s", "first_revolution", "revolutions",
-                            "shaft_speed_rpm", *NAMES]
+                            "shaft_speed_rpm", "speed_variation", *NAMES]
     # 2 s at 25 rev/s: 49 whole revolutions (the 50th ends after the last sample), those from
     # the first after the start-up in blocks of 10
     first = first_settled(DRIVING_HZ)
@@ -349,15 +349,17 @@ def test_a_simulated_run_synchronised_on_its_tachometer_matches_the_true_angle(
         np.testing.assert_allclose(a[name], reference, rtol=0.02, err_msg=name)
 
 
-def test_a_speed_step_is_cut_out_of_the_tachometer_blocks(tmp_path):
+def test_a_speed_step_is_cut_out_of_the_tachometer_blocks(tmp_path, capsys):
     """A ``steps`` speed profile, 1500 -> 600 -> 1500 rpm at 1.5 s and 2.5 s, of a cracked
-    driving gear: once-per-revolution pulses cannot show where in its revolution the speed
-    stepped. The cubic spline through all of them rang across the step (with a 2 mm crack the
-    tachometer's block over it read FM4 2.69 against 7.55 on the true angle; to 200 rpm the
-    spline turned back and the whole run was refused). Now the revolutions around each step
-    are cut out (monitoring.angle.rotation_runs), no block spans one, and the blocks after the
-    return to 1500 rpm read the indicators of the steady gear before the step (true angle)
-    within 2 %."""
+    driving gear, in blocks of 2 revolutions: once-per-revolution pulses cannot show where in
+    its revolution the speed stepped. The cubic spline through all of them rang across the
+    step (with a 2 mm crack the tachometer's block over it read FM4 2.69 against 7.55 on the
+    true angle; to 200 rpm the spline turned back and the whole run was refused). Now the
+    revolution of each step is cut out (monitoring.angle.rotation_runs; stderr says where), no
+    block spans one, each stretch's blocks start after the step's transient
+    (monitor_settle_time_constants) with NA4's own ensemble, and those at 600 rpm and after
+    the return to 1500 rpm read, within 2 %, the indicators that the true angle gives the
+    same revolutions (at 1500 rpm: of the steady gear before the step)."""
     from gear_vibration_sim.integrate import simulate
 
     cfg = params.updated(params.defaults(), {"crack_depth_m": 1e-3, "speed_profile": "steps",
@@ -365,19 +367,63 @@ def test_a_speed_step_is_cut_out_of_the_tachometer_blocks(tmp_path):
     res = simulate(cfg, 4.0)
     run = write(tmp_path / "run.npz", list(res.channels), res.data, cfg)
     tacho, true = tmp_path / "tacho.csv", tmp_path / "true.csv"
-    assert main(["monitor", str(run), "--gear", "driving", "--out", str(tacho)]) == 0
-    assert main(["monitor", str(run), "--gear", "driving", "--true-angle",
+    assert main(["monitor", str(run), "--gear", "driving", "--revolutions", "2",
+                 "--out", str(tacho)]) == 0
+    notes = capsys.readouterr().err
+    assert notes.count("shows no smooth rotation") == 2 and "from 1.48 s to 1.55 s" in notes
+    assert main(["monitor", str(run), "--gear", "driving", "--revolutions", "2", "--true-angle",
                  "--out", str(true)]) == 0
     a, b = table(tacho), table(true)
     for step_s in (1.5, 2.5):
         assert not np.any((a["start_s"] < step_s) & (a["end_s"] > step_s))
+    slow = (a["start_s"] > 1.5) & (a["end_s"] < 2.5)
     after = a["start_s"] > 2.5
     steady = b["end_s"] < 1.5
-    assert np.count_nonzero(after) >= 3 and np.count_nonzero(steady) >= 3
+    assert np.count_nonzero(slow) >= 3 and np.count_nonzero(after) >= 3
+    assert a["start_s"][slow][0] >= 1.55 + SETTLE_S and a["start_s"][after][0] >= 2.52 + SETTLE_S
+    np.testing.assert_allclose(a["shaft_speed_rpm"][slow], 600.0, rtol=1e-6)
     np.testing.assert_allclose(a["shaft_speed_rpm"][after], 1500.0, rtol=1e-6)
+    assert np.all(a["speed_variation"][slow | after] < 1e-6)
+    # the true angle's blocks at 600 rpm after the step's transient, steady among themselves
+    # (its NA4 is an ensemble with the blocks at 1500 rpm before: not compared)
+    slow_true = (b["start_s"] > 1.55 + SETTLE_S) & (b["end_s"] < 2.45)
+    assert np.count_nonzero(slow_true) >= 3
+    for name in ("rms", "kurtosis", "crest_factor", "fm0", "fm4", "m6a"):
+        reference = np.mean(b[name][slow_true])
+        np.testing.assert_allclose(b[name][slow_true], reference, rtol=0.002, err_msg=name)
+        np.testing.assert_allclose(a[name][slow], reference, rtol=0.02, err_msg=name)
     for name in ("rms", "kurtosis", "crest_factor", "fm0", "fm4", "na4", "m6a"):
         np.testing.assert_allclose(a[name][after], np.mean(b[name][steady]), rtol=0.02,
                                    err_msg=name)
+
+
+@pytest.mark.parametrize("gear", ["driving", "driven"])
+def test_a_sine_speed_profile_is_smooth_rotation_on_the_tachometer(tmp_path, gear):
+    """The default sine profile (1500 +- 100 rpm over 1 s) is no speed step: nothing is cut,
+    and on the tachometer a cracked driving gear's blocks read those of the true angle within
+    2 %, on either gear (the driven gear, 15 revolutions a period, was refused when the cut
+    looked at the cubic through four pulses: 1.3 samples off it, where the spline is exact to
+    0.2)."""
+    from gear_vibration_sim.integrate import simulate
+
+    cfg = params.updated(params.defaults(), {"crack_depth_m": 2e-3, "speed_profile": "sine"})
+    res = simulate(cfg, 4.0)
+    run = write(tmp_path / "run.npz", list(res.channels), res.data, cfg)
+    tacho, true = tmp_path / "tacho.csv", tmp_path / "true.csv"
+    assert main(["monitor", str(run), "--gear", gear, "--out", str(tacho)]) == 0
+    assert main(["monitor", str(run), "--gear", gear, "--true-angle", "--out", str(true)]) == 0
+    a, b = table(tacho), table(true)
+    assert len(a["fm4"]) >= 5
+    np.testing.assert_array_equal(a["first_revolution"], b["first_revolution"][:len(a["fm4"])])
+    assert np.all(a["speed_variation"] > 0.03)
+    same = slice(0, len(a["fm4"]))
+    for name in ("rms", "kurtosis", "crest_factor", "fm0", "fm4", "m6a", "shaft_speed_rpm",
+                 "speed_variation"):
+        np.testing.assert_allclose(a[name], b[name][same], rtol=0.02, err_msg=name)
+    # NA4 is each block's fourth moment over the ensemble's mean variance: its scale is the
+    # ensemble's (a block of little residual reads 0.14), so its error is the ensemble's too
+    np.testing.assert_allclose(a["na4"], b["na4"][same], rtol=0.02,
+                               atol=0.02 * np.max(b["na4"][same]))
 
 
 def test_monitor_of_a_run_from_rest_starts_after_the_start_up_and_keeps_na4_gaussian(tmp_path):

@@ -43,9 +43,9 @@ def test_feeding_in_chunks_gives_the_blocks_of_one_call():
 
 def test_no_block_spans_samples_of_unknown_angle_and_each_run_is_monitored_as_alone():
     """A NaN angle (a tachometer's cut-out speed step) splits the run: each run of known angle
-    gives the blocks it gives alone, from its first whole revolution with the interpolation's
-    margin, its revolutions still counted on the one angle; NA4's history runs on across the
-    gap (the mean residual variance over every block so far)."""
+    gives the blocks it gives alone, NA4 included (its ensemble restarts: one operating
+    condition), from its first whole revolution with the interpolation's margin, its
+    revolutions still counted on the one (unwrapped) angle."""
     t, x, theta = run(fault_tooth=3, fault_amplitude=0.3)
     gap = slice(9000, 10500)                       # 0.059 s: revolutions 14 to 16 unknown
     angle = theta.copy()
@@ -57,14 +57,11 @@ def test_no_block_spans_samples_of_unknown_angle_and_each_run_is_monitored_as_al
     assert after[0].first_revolution == math.ceil(theta[gap.stop + MARGIN_SAMPLES + 1]
                                                   / (2 * math.pi))
     assert all(b.end_s <= t[gap.start] or b.start_s >= t[gap.stop - 1] for b in blocks)
-    kept = [n for n in NAMES if n != "na4"]
-    np.testing.assert_allclose(values(blocks)[:, [NAMES.index(n) for n in kept]],
-                               values(before + after)[:, [NAMES.index(n) for n in kept]],
-                               rtol=1e-9)
-    variance = [float(np.var(b.components.residual)) for b in blocks]
+    np.testing.assert_allclose(values(blocks), values(before + after), rtol=1e-9)
+    variance = [float(np.var(b.components.residual)) for b in after]
     na4 = [np.mean(b.components.residual ** 4) / np.mean(variance[:i + 1]) ** 2
-           for i, b in enumerate(blocks)]
-    np.testing.assert_allclose([b.indicators.na4 for b in blocks], na4, rtol=1e-9)
+           for i, b in enumerate(after)]
+    np.testing.assert_allclose([b.indicators.na4 for b in after], na4, rtol=1e-9)
     # the most whole revolutions one block can take: the longer run's, after the gap
     assert block_revolutions(t, angle) == max(
         complete_revolutions(theta[MARGIN_SAMPLES + 1:gap.start - MARGIN_SAMPLES])[1],
@@ -169,6 +166,15 @@ def test_a_tachometer_through_a_speed_change_gives_the_indicators_of_the_true_an
                                      points=1024))
     sideband = NAMES.index("sideband_level")
     assert len(by_pulses) == len(by_angle) >= 9
+    # each block's speed and its spread: f = 25 + 5 t Hz; over revolutions r .. r + N - 1 the
+    # fastest and slowest revolution's mean speeds differ by 5 Hz/s over the time between them
+    blocks = monitor_signal(t, x, theta, TEETH, N, points=1024)
+    for b in blocks:
+        bounds = (-25.0 + np.sqrt(625.0 + 10.0 * (b.first_revolution + np.arange(N + 1)))) / 5.0
+        speeds = 1 / np.diff(bounds)
+        assert b.shaft_speed_rpm == pytest.approx(60 * N / (bounds[-1] - bounds[0]), rel=1e-9)
+        assert b.speed_variation == pytest.approx(np.ptp(speeds) / np.mean(speeds), rel=1e-6)
+    assert blocks[0].speed_variation > 0.02      # 0.78 Hz between its outer revolutions
     np.testing.assert_allclose(by_pulses[:, NAMES.index("fm4")],
                                by_angle[:, NAMES.index("fm4")], atol=0.15)
     assert np.all(by_pulses[:, sideband] < 3 * np.max(by_angle[:, sideband]) + 1e-3)

@@ -277,31 +277,39 @@ def step_pulses(f0_hz, f1_hz, step_s, count):
 
 
 def test_rotation_runs_cut_out_a_speed_step_and_keep_any_constant_acceleration():
-    """A constant acceleration is a quadratic angle, which the cubic through four pulses
+    """A constant acceleration is a quadratic angle, which the quintic through six pulses
     reproduces: no pulse is cut however fast the speed changes per revolution (60 -> 660 rpm
-    over 6 revolutions); a step in speed inside revolution k (pulse k to k + 1) is cut out, and
-    with it at most the three revolutions on either side (the pulses whose cubic spans it)."""
+    over 6 revolutions), nor a sine speed (25 +- 10 Hz over 1 s: 3.9 samples off the cubic
+    through four pulses, 0.14 off the quintic); a step in speed inside revolution k (pulse k to
+    k + 1) is cut out, that revolution alone, and the runs on either side are kept whole; a
+    2 % step too, with at most the two revolutions on either side."""
     f0, rate = 1.0, 10.0                           # Hz, Hz/s: 1 -> 11 Hz in 1 s
     t = (-f0 + np.sqrt(f0 ** 2 + 2 * rate * np.arange(7))) / rate
     assert rotation_runs(t, 1 / FS) == [slice(0, 7)]
-    pulses = step_pulses(25.0, 10.0, 1.01, 60)     # the step in the revolution from 1.00 s
-    k = int(np.searchsorted(pulses, 1.01)) - 1     # pulse k before the step, k + 1 after
-    first, second = rotation_runs(pulses, 1 / FS)
-    assert k - 3 <= first.stop - 1 <= k < k + 1 <= second.start <= k + 4
-    assert second.stop == len(pulses)
-    # a step of 2 % (25 -> 24.5 Hz) is still one: 4.3 samples off the cubic
-    assert len(rotation_runs(step_pulses(25.0, 24.5, 1.01, 60), 1 / FS)) == 2
+    fine = np.arange(int(4 * FS)) / FS
+    sine = 2 * math.pi * (25.0 * fine + 10.0 / (2 * math.pi) * (1 - np.cos(2 * math.pi * fine)))
+    pulses = np.interp(2 * math.pi * np.arange(1, 99), sine, fine)
+    assert rotation_runs(pulses, 1 / FS) == [slice(0, 98)]
+    for f1, spread in ((10.0, 0), (24.5, 2)):
+        pulses = step_pulses(25.0, f1, 1.01, 60)   # the step in the revolution from 1.00 s
+        k = int(np.searchsorted(pulses, 1.01)) - 1     # pulse k before the step, k + 1 after
+        first, second = rotation_runs(pulses, 1 / FS)
+        assert k - spread <= first.stop - 1 <= k < k + 1 <= second.start <= k + 1 + spread
+        assert first.start == 0 and second.stop == len(pulses)
 
 
 def test_rotation_runs_keep_pulses_within_their_own_timing_error():
-    """Pulses timed only to a sample (0/1 pulses: their edges anywhere within one sample
-    interval) and pulses with Gaussian jitter are smooth rotation within the bound of the
-    defect that error gives (4/3 of the resolution; 5 standard deviations of the jitter's);
-    told no timing error, the jittered pulses are cut."""
+    """Pulses timed only to a sample (each within half a sample interval) and pulses with
+    Gaussian jitter are smooth rotation within the bound of the defect that error gives (1.6
+    of the resolution, reached by errors of alternating sign; 5 standard deviations of the
+    jitter's); told no timing error, both are cut."""
     rng = np.random.default_rng(3)
     exact = (np.arange(2000) + 0.37) / 24.83        # a revolution of 1031 samples
-    timed = np.ceil(exact * FS) / FS - 0.5 / FS     # the crossing of a 0/1 pulse
+    timed = exact + 0.49 / FS * (-1.0) ** np.arange(2000)       # defect 1.57 samples
     assert rotation_runs(timed, 1 / FS, resolution_s=1 / FS) == [slice(0, 2000)]
+    assert rotation_runs(timed, 1 / FS) == []
+    crossing = np.ceil(exact * FS) / FS - 0.5 / FS  # the crossing of a 0/1 pulse
+    assert rotation_runs(crossing, 1 / FS, resolution_s=1 / FS) == [slice(0, 2000)]
     jittered = exact + rng.normal(0.0, 2e-5, exact.size)       # 0.51 samples
     assert rotation_runs(jittered, 1 / FS, jitter_s=2e-5) == [slice(0, 2000)]
     assert len(rotation_runs(jittered, 1 / FS)) > 1

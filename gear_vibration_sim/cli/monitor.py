@@ -194,6 +194,7 @@ def gear_angle(run: Run, source: str, jitter_s: float) -> np.ndarray:
         rotation_runs,
         smooth_pulse_times,
     )
+    from gear_vibration_sim.monitoring.tsa import MARGIN_SAMPLES
     from gear_vibration_sim.sensor import TACHO_DELAY_SAMPLES
 
     if source.endswith("_angle_rad"):
@@ -205,17 +206,39 @@ def gear_angle(run: Run, source: str, jitter_s: float) -> np.ndarray:
     resolution_s = interval_s if np.all(levels) else 0.0     # 0/1 pulses: timed to a sample
     if resolution_s == 0.0:
         pulses = pulses - TACHO_DELAY_SAMPLES * interval_s
+    if pulses.size < 2:
+        raise GearVibrationError(f"{run.path}: {source} holds {pulses.size} pulse"
+                                 f"{'' if pulses.size == 1 else 's'}: at least 2 are needed "
+                                 "for a shaft angle")
     runs = rotation_runs(pulses, interval_s, resolution_s, jitter_s)
     if not runs:
         raise GearVibrationError(f"{run.path}: the {pulses.size} pulses of {source} hold no "
-                                 "revolution of smooth rotation between two pulses: the shaft "
-                                 "angle is not known anywhere")
+                                 "stretch of smooth rotation (each revolution next to a speed "
+                                 "step or too fast a speed change): the shaft angle is not "
+                                 "known anywhere")
+    smooth = [smooth_pulse_times(pulses[piece], resolution_s, jitter_s) for piece in runs]
+    first = np.searchsorted(time_s, [p[0] for p in smooth])             # first sample of each
+    last = np.searchsorted(time_s, [p[-1] for p in smooth], "right")   # past its last sample
+    # at a cut, each run's angle reaches beyond its pulses by the margin its blocks'
+    # resampling needs (the revolution next to the cut is whole), leaving a sample of unknown
+    # angle between two runs (no block spans them); not at the recording's ends, where the
+    # spline's end intervals, not pinned by a step, are the least exact
+    margin = MARGIN_SAMPLES + 2
+    gaps = np.minimum(margin, (first[1:] - last[:-1] - 1) // 2)
+    before, after = np.concatenate(([0], gaps)), np.concatenate((gaps, [0]))
     angle = np.full(time_s.shape, np.nan)
-    for piece in runs:
-        smooth = smooth_pulse_times(pulses[piece], resolution_s, jitter_s)
-        inside = (time_s >= smooth[0]) & (time_s <= smooth[-1])
-        angle[inside] = (angle_from_pulses(time_s[inside], smooth)
-                         + 2 * math.pi * piece.start)
+    for piece, times, lo, hi in zip(runs, smooth, first - before, last + after, strict=True):
+        span = slice(max(0, int(lo)), int(hi))
+        angle[span] = (angle_from_pulses(time_s[span], times, extend_samples=margin)
+                       + 2 * math.pi * piece.start)
+    ends = [(pulses[0], pulses[0])] + [(pulses[r.start], pulses[r.stop - 1]) for r in runs]
+    for (_, lost_from), (lost_to, _) in zip(ends, [*ends[1:], (pulses[-1], pulses[-1])],
+                                            strict=True):
+        if lost_to > lost_from:
+            print(f"gear-vibration-sim monitor: note: {source} shows no smooth rotation from "
+                  f"{lost_from:.6g} s to {lost_to:.6g} s (a speed step, a stop, or too fast a "
+                  "speed change for once-per-revolution pulses): the angle is not known "
+                  "there and no block spans it", file=sys.stderr)
     return angle
 
 
@@ -226,6 +249,7 @@ def run(args: argparse.Namespace) -> int:
     from gear_vibration_sim.monitoring.tsa import (
         MARGIN_SAMPLES,
         PASSBAND,
+        known_runs,
         points_per_revolution,
         revolution_samples,
     )
@@ -253,15 +277,21 @@ def run(args: argparse.Namespace) -> int:
     angle = gear_angle(recording, source, cfg["tacho_jitter_s"])
     time_s, x = recording.column("time_s"), recording.column(channel)
     settle_s = settling_time_s(cfg, housing=channel == VIBRATION_CHANNELS[0])
-    whole = block_revolutions(time_s, angle, settle_s)
+    whole = block_revolutions(time_s, angle, settle_s, settle_s)
     if whole < args.revolutions:
+        stretches = len(known_runs(angle))
+        where = (f"in the longest of the {stretches} stretches of smooth rotation on {source} "
+                 f"(no block spans a speed step; each stretch after the first from "
+                 f"{settle_s:.4g} s after it starts)" if stretches > 1 else "in the run")
+        settling = (f"after its start-up ({settle_s:.4g} s, monitor_settle_time_constants="
+                    f"{cfg['monitor_settle_time_constants']:g}) with {MARGIN_SAMPLES} samples "
+                    "beyond each end")
+        if whole == 0:
+            raise GearVibrationError(f"{args.run}: no block can be made: the {args.gear} gear "
+                                     f"turns no whole revolution {where} {settling}")
         raise ParameterError("--revolutions", args.revolutions,
                              f"at most the {whole} whole revolutions of the {args.gear} gear "
-                             f"in one stretch of the run of known angle (none spans a speed "
-                             f"step) after its start-up ({settle_s:.4g} s, "
-                             "monitor_settle_time_constants="
-                             f"{cfg['monitor_settle_time_constants']:g}) with "
-                             f"{MARGIN_SAMPLES} samples beyond each end")
+                             f"{where} {settling}")
     fewest, most = revolution_samples(angle[time_s >= settle_s])
     mesh_share = teeth / fewest
     if mesh_share >= PASSBAND:
@@ -271,7 +301,7 @@ def run(args: argparse.Namespace) -> int:
                              f"{mesh_share:.3g} of it: its harmonics are not in the samples")
     points = points_per_revolution(most, teeth)
     blocks = monitor_signal(time_s, x, angle, teeth, args.revolutions, points,
-                            settle_s=settle_s)
+                            settle_s=settle_s, step_settle_s=settle_s)
     table = np.array([b.values() for b in blocks])
     header = ",".join(FIELDS)
     figure = None

@@ -96,15 +96,22 @@ def pulse_times(time_s: np.ndarray, tacho: np.ndarray, threshold: float | None =
     return t[k] + frac * (t[k + 1] - t[k])
 
 
-def angle_from_pulses(time_s: np.ndarray, pulses_s: np.ndarray) -> np.ndarray:
+def angle_from_pulses(time_s: np.ndarray, pulses_s: np.ndarray, extend_samples: int = 0
+                      ) -> np.ndarray:
     """Shaft angle (rad) at each sample time from once-per-revolution pulse times.
 
     Pulse i is at angle 2π·i; between pulses the angle follows the interpolating cubic spline
     of 2π·i against the pulse times (``scipy.interpolate.CubicSpline``, not-a-knot ends: exact
     for any angle cubic in time, so for constant speed and constant acceleration; two pulses
     give the straight line). Samples before the first or after the last pulse get NaN: their
-    angle is not known without extrapolating. Pulses whose spline turns back between them (a
-    speed that changes abruptly from one revolution to the next) are refused.
+    angle is not known without extrapolating; but ``extend_samples`` samples on either side
+    (``time_s`` in increasing order) get the spline's end cubics, up to where that
+    extrapolation's speed would fall to zero: a few samples, where the angle only has to keep
+    increasing (the margins the angular resampling needs beyond a revolution it resamples,
+    ``tsa.MARGIN_SAMPLES``, are samples of the signal it filters, not points it resamples; the
+    first sample past the last pulse places the end of its last revolution, over one sample
+    interval of extrapolation). Pulses whose spline turns back between them (a speed that
+    changes abruptly from one revolution to the next) are refused.
     """
     pulses = np.asarray(pulses_s, dtype=float)
     if pulses.ndim != 1 or len(pulses) < 2 or not np.all(np.diff(pulses) > 0):
@@ -119,60 +126,101 @@ def angle_from_pulses(time_s: np.ndarray, pulses_s: np.ndarray) -> np.ndarray:
         raise ParameterError("tachometer pulses", f"an angle through them that turns back at "
                              f"{at:.6g} s", "pulses whose interpolated angle increases (a "
                              "speed that changes smoothly from one revolution to the next)")
-    return np.where(inside, spline(t), np.nan)
+    known = inside.copy()
+    if extend_samples > 0 and speed.size:
+        k = np.flatnonzero(inside)
+        for side in (np.arange(k[0] - 1, max(k[0] - 1 - extend_samples, -1), -1),
+                     np.arange(k[-1] + 1, min(k[-1] + 1 + extend_samples, t.size))):
+            known[side[np.cumprod(spline(t[side], 1) > 0).astype(bool)]] = True
+    return np.where(known, spline(t), np.nan)
 
 
 STEP_TOLERANCE_SAMPLES = 1.0
-"""Largest defect (sample intervals) of a pulse against the cubic through the four pulses
+"""Largest defect (sample intervals) of a pulse against the quintic through the six pulses
 around it that :func:`rotation_runs` takes for smooth rotation, beyond the pulses' own timing
-error. Measured at the defaults (25.6 kHz, exact pulse times): a constant speed or acceleration
-gives 1e-11 samples; a 1500 -> 3000 rpm ramp over 3 s 0.18 where it starts and ends; the
-default sine profile (1500 +- 100 rpm over 1 s) 0.19; a step of a ``steps`` profile 1500 ->
-600 rpm 270, -> 200 rpm 7700; a ramp 1500 -> 100 rpm over 1 s 8600 where it ends (100 rpm
-turns once in 0.6 s, over which the deceleration stops)."""
+error. Measured at the defaults (25.6 kHz, exact pulse times; driving / driven gear): a constant
+speed or acceleration 1e-11 samples; the default sine profile (1500 +- 100 rpm over 1 s) 0.004 /
+0.067; a 1500 -> 3000 rpm ramp over 3 s 0.15 / 0.27 where it starts and ends; steps of a
+``steps`` profile 1500 -> 1470 rpm (2 %) 1.6 / 9.9, -> 1200 rpm 22 / 120, -> 600 rpm 500 /
+2000; a ramp 1500 -> 100 rpm over 1 s 5100 / 1600 where it ends (100 rpm turns once in 0.6 s,
+over which the deceleration stops)."""
+
+_STENCIL = np.array([-3, -2, -1, 1, 2, 3])
+"""The pulses, relative to pulse i, whose quintic gives pulse i's defect."""
+_RESOLUTION_BOUND = 1.6
+"""Largest defect (in units of the timing resolution) of pulses each timed within ±1/2 of it:
+half the sum of the defect's sensitivities 1, 3/4, 3/4, 3/10, 3/10, 1/20, 1/20 (constant
+speed: the quintic's weights at the middle node)."""
+_JITTER_GAIN = math.sqrt(2.31)
+"""Standard deviation of the defect over that of independent pulse-time jitter:
+sqrt(1 + 2 (9/16 + 9/100 + 1/400))."""
 
 
 def rotation_runs(pulses_s: np.ndarray, interval_s: float, resolution_s: float = 0.0,
                   jitter_s: float = 0.0) -> list[slice]:
-    """The runs of consecutive pulses between which the shaft turns smoothly: the pulses of a
-    speed step or a stop, where no interpolation through once-per-revolution pulses can know
-    the angle, cut out.
+    """The runs of consecutive pulses between which the shaft turns smoothly: the revolutions
+    of a speed step or a stop, where no interpolation through once-per-revolution pulses can
+    know the angle, cut out.
 
-    :func:`angle_from_pulses` interpolates a cubic through the pulses, exact where the angle is
-    a cubic in time over a few revolutions. Pulse i's defect is its time's distance from where
-    the cubic of angle against time through pulses i - 2, i - 1, i + 1, i + 2 reaches 2π·i
-    (the Lagrange cubic's angle error there over the speed): 0 at any constant speed or
-    acceleration, large where the speed steps (a ``steps`` profile, a drive that trips) or
-    an acceleration changes within a slow revolution. A pulse whose defect exceeds
-    :data:`STEP_TOLERANCE_SAMPLES` sample intervals (``interval_s``) plus the bound of the
-    pulses' own timing error (timed to within ``resolution_s`` (s): its defect within 4/3 of
-    it, the weights 1, 2/3, 2/3, 1/6, 1/6 at constant speed; Gaussian jitter ``jitter_s`` (s):
-    5 standard deviations of its defect, sqrt(35/18) jitter each) has the four revolutions of
-    its cubic cut out; the first and last two pulses cannot be checked. Returns the slices of
-    ``pulses_s`` left, each of at least 2 pulses, in time order.
+    :func:`angle_from_pulses` interpolates a cubic spline through the pulses, whose error
+    falls with the speed's smoothness over a revolution. Pulse i's *defect* is its time's
+    distance from where the quintic of angle against time through pulses i ± 1, i ± 2, i ± 3
+    reaches 2π·i (the Lagrange quintic's angle error there over the speed): 0 for any angle
+    quintic in time, so at any constant speed or acceleration; f⁽⁶⁾h⁶/20 for a smooth angle f
+    at a revolution time h (for a sine speed of angular frequency Ω, 0.3 Ω²h² times the
+    cubic's defect: 0.05 at the default sine profile, where the cubic spline is exact to 0.2
+    samples), whereas a speed step (a ``steps`` profile, a drive that trips) or an
+    acceleration that changes within a slow revolution stays about as large as the spline's
+    error there (1.6 samples for a 2 % step, where the spline is 3.6 samples off). Pulses whose
+    defect exceeds :data:`STEP_TOLERANCE_SAMPLES` sample intervals (``interval_s``) plus the
+    bound of their own timing error (timed to within ``resolution_s`` (s): 1.6 of it;
+    Gaussian jitter ``jitter_s`` (s): 5 standard deviations of its defect, 1.52 jitter each)
+    are flagged. A step inside one revolution flags pulses whose quintics all span it; the
+    flagged pulses are taken in order, each narrowing the revolutions the ones before it all
+    span, and those are cut when the next one spans none of them (the revolution of the step,
+    or a few around it when fewer pulses are flagged). Each run left is checked again on its
+    own pulses, until none is flagged; a run left too short to check (at most six pulses) is
+    dropped. Returns the slices of ``pulses_s`` left, each of at least 2 pulses, in time
+    order.
     """
     t = np.asarray(pulses_s, dtype=float)
-    n = t.size
-    cut = np.zeros(max(n - 1, 0), dtype=bool)     # cut[k]: revolution from pulse k to k + 1
-    if n >= 5:
-        i = np.arange(2, n - 2)
-        offsets = np.array([-2, -1, 1, 2])
-        nodes = t[i[:, None] + offsets]
-        weights = np.ones_like(nodes)              # Lagrange basis of each node at t_i
-        for j in range(4):
-            for m in range(4):
-                if m != j:
-                    weights[:, j] *= (t[i] - nodes[:, m]) / (nodes[:, j] - nodes[:, m])
-        defect_s = 0.5 * (t[i + 1] - t[i - 1]) * (weights @ offsets)
-        tolerance_s = (STEP_TOLERANCE_SAMPLES * interval_s + 4 / 3 * resolution_s
-                       + 5 * math.sqrt(35 / 18) * jitter_s)
-        for k in i[np.abs(defect_s) > tolerance_s]:
-            cut[k - 2:k + 2] = True
-    runs, start = [], 0
-    for k in [*np.flatnonzero(cut), n - 1]:
-        if k - start >= 1:
-            runs.append(slice(start, int(k) + 1))
-        start = int(k) + 1
+    tolerance_s = (STEP_TOLERANCE_SAMPLES * interval_s + _RESOLUTION_BOUND * resolution_s
+                   + 5 * _JITTER_GAIN * jitter_s)
+    return _smooth_runs(t, 0, t.size, tolerance_s, left_by_a_cut=False)
+
+
+def _smooth_runs(t: np.ndarray, start: int, stop: int, tolerance_s: float,
+                 left_by_a_cut: bool) -> list[slice]:
+    """:func:`rotation_runs` of the pulses ``t[start:stop]``; a run too short to check is taken
+    as it is unless it was ``left_by_a_cut``.
+    """
+    reach = int(_STENCIL.max())
+    if stop - start <= 2 * reach:
+        return [] if left_by_a_cut or stop - start < 2 else [slice(start, stop)]
+    i = np.arange(start + reach, stop - reach)
+    nodes = t[i[:, None] + _STENCIL]
+    weights = np.ones_like(nodes)              # Lagrange basis of each node at t_i
+    for j in range(_STENCIL.size):
+        for m in range(_STENCIL.size):
+            if m != j:
+                weights[:, j] *= (t[i] - nodes[:, m]) / (nodes[:, j] - nodes[:, m])
+    defect_s = 0.5 * (t[i + 1] - t[i - 1]) * (weights @ _STENCIL)
+    cuts: list[tuple[int, int]] = []           # revolutions lo..hi (pulse k to k + 1)
+    for k in i[np.abs(defect_s) > tolerance_s]:
+        lo, hi = int(k) - reach, int(k) + reach - 1      # the revolutions its quintic spans
+        if cuts and max(lo, cuts[-1][0]) <= min(hi, cuts[-1][1]):
+            cuts[-1] = (max(lo, cuts[-1][0]), min(hi, cuts[-1][1]))
+        else:
+            cuts.append((lo, hi))
+    if not cuts:
+        return [slice(start, stop)]
+    runs, first = [], start
+    for lo, hi in cuts:
+        if lo > first:                         # pulses first..lo, then revolution lo is cut
+            runs += _smooth_runs(t, first, lo + 1, tolerance_s, left_by_a_cut=True)
+        first = hi + 1
+    if stop - 1 > first:
+        runs += _smooth_runs(t, first, stop, tolerance_s, left_by_a_cut=True)
     return runs
 
 

@@ -12,7 +12,8 @@ is complete when its last revolution and :data:`MARGIN_SAMPLES` samples after it
 interpolation of the angular resampling needs them (without them the block's ends would be
 extrapolated: FM4 657 instead of 1.87 on a noise-free two-tone signal), so a recording's last
 block needs that much more data (1.6 ms at 25.6 kHz) and is otherwise not made. NA4's
-denominator is the mean residual variance over the blocks so far (Zakrajsek 1993). The work is
+denominator is the mean residual variance over the blocks so far (Zakrajsek 1993), since
+the last :meth:`~BlockMonitor.restart`. The work is
 array work per block; no Python loop runs per sample.
 
 :func:`monitor_signal` runs a whole recording through it.
@@ -58,6 +59,9 @@ class Block:
     end_s: float
     indicators: Indicators
     components: Components
+    speed_variation: float
+    """(fastest − slowest) / mean of the speeds of its revolutions: 0 at a steady speed; the
+    blocks of a ramp or a sine profile, where a TSA's orders smear, have more."""
 
     @property
     def shaft_speed_rpm(self) -> float:
@@ -67,15 +71,16 @@ class Block:
     def values(self) -> tuple[float, ...]:
         """The block as :data:`FIELDS`."""
         return (self.start_s, self.end_s, float(self.first_revolution),
-                float(self.revolutions), self.shaft_speed_rpm,
+                float(self.revolutions), self.shaft_speed_rpm, self.speed_variation,
                 *(float(getattr(self.indicators, name)) for name in NAMES))
 
 
 FIELDS: tuple[str, ...] = ("start_s", "end_s", "first_revolution", "revolutions",
-                           "shaft_speed_rpm", *NAMES)
+                           "shaft_speed_rpm", "speed_variation", *NAMES)
 """One block's values in order (:meth:`Block.values`): its span (s on the run's clock), its
-first revolution and revolutions, the gear's mean speed, then the indicators: the columns of
-``gear-vibration-sim monitor`` and the node's ``condition_indicators``."""
+first revolution and revolutions, the gear's mean speed and how much it varied, then the
+indicators: the columns of ``gear-vibration-sim monitor`` and the node's
+``condition_indicators``."""
 
 
 class BlockMonitor:
@@ -101,7 +106,7 @@ class BlockMonitor:
         self._x = np.empty(0)
         self._angle = np.empty(0)
         self._next: int | None = None       # first revolution of the next block
-        self._variance_sum = 0.0
+        self._variances: list[float] = []    # of the ensemble's blocks (NA4)
         self.blocks_done = 0
 
     @property
@@ -111,14 +116,22 @@ class BlockMonitor:
         """
         return int(self._angle.size)
 
-    def restart(self) -> None:
+    def restart(self, settle_s: float | None = None) -> None:
         """Forget the samples fed so far that no block has used: the samples fed next do not
-        continue them (an angle not known in between), and the next block starts at the first
-        whole revolution fed with :data:`MARGIN_SAMPLES` samples before it (at or after
-        ``settle_s``). NA4's running variance continues.
+        continue them (an angle not known in between: a speed step or a stop), and the next
+        block starts at the first whole revolution fed with :data:`MARGIN_SAMPLES` samples
+        before it, at or after ``settle_s`` (s; None: the present one), the end of what
+        interrupted them (a speed step's transient). NA4's ensemble starts afresh: its running
+        variance held one operating condition (Zakrajsek 1993: the blocks of a run at one
+        speed and load).
         """
+        if settle_s is not None:
+            if not math.isfinite(settle_s):
+                raise ParameterError("settle_s", settle_s, "a finite time (s)")
+            self.settle_s = float(settle_s)
         self._time, self._x, self._angle = np.empty(0), np.empty(0), np.empty(0)
         self._next = None
+        self._variances = []
 
     def feed(self, time_s: np.ndarray, x: np.ndarray, angle_rad: np.ndarray) -> list[Block]:
         """Add samples (1-D arrays of equal length, times increasing and evenly spaced, angle in
@@ -171,10 +184,12 @@ class BlockMonitor:
         revs = resample_revolutions(self._time[span], self._x[span], self._angle[span],
                                     self.points, first, self.revolutions)
         parts = separate(synchronous_average(revs), self.teeth, self.shaft_orders)
-        self._variance_sum += float(central_moment(parts.residual, 2))
+        self._variances.append(float(central_moment(parts.residual, 2)))
         self.blocks_done += 1
+        speeds = 1.0 / np.diff(revs.time_s[::self.points])      # rev/s of each revolution
         return Block(first, self.revolutions, revs.start_s, revs.end_s,
-                     indicators(parts, self._variance_sum / self.blocks_done), parts)
+                     indicators(parts, float(np.mean(self._variances))), parts,
+                     float(np.ptp(speeds) / np.mean(speeds)))
 
 
 def _first_sample(time_s: np.ndarray, settle_s: float) -> int:
@@ -184,18 +199,31 @@ def _first_sample(time_s: np.ndarray, settle_s: float) -> int:
     return max(int(np.searchsorted(time_s, settle_s)), MARGIN_SAMPLES + 1)
 
 
-def block_revolutions(time_s: np.ndarray, angle_rad: np.ndarray, settle_s: float = 0.0) -> int:
+def _settled(time_s: np.ndarray, runs: list[slice], settle_s: float, step_settle_s: float
+             ) -> list[float]:
+    """The time from which each run of known angle may have blocks: ``settle_s`` for the
+    first, ``step_settle_s`` after its first sample for every later one (a transient started
+    in the gap before it).
+    """
+    return [settle_s if r == 0 else max(settle_s, float(time_s[run.start]) + step_settle_s)
+            for r, run in enumerate(runs)]
+
+
+def block_revolutions(time_s: np.ndarray, angle_rad: np.ndarray, settle_s: float = 0.0,
+                      step_settle_s: float = 0.0) -> int:
     """Whole revolutions of a recorded signal (times and shaft angle per sample, the angle
     wrapped or not, NaN where not known) that one block can be made of: in the run of known
     angle (:func:`~.tsa.known_runs`) that has the most, from its first whole revolution at or
-    after ``settle_s`` to its last with :data:`MARGIN_SAMPLES` samples after it (the rule of
-    :class:`BlockMonitor`).
+    after its settling time (:func:`monitor_signal`) to its last with :data:`MARGIN_SAMPLES`
+    samples after it (the rule of :class:`BlockMonitor`).
     """
     time_s, angle_rad = np.asarray(time_s, dtype=float), np.asarray(angle_rad, dtype=float)
+    runs = known_runs(angle_rad)
     whole = 0
-    for run in known_runs(angle_rad):
+    for run, settled in zip(runs, _settled(time_s, runs, settle_s, step_settle_s),
+                            strict=True):
         angle = np.unwrap(angle_rad[run])
-        usable = angle[_first_sample(time_s[run], settle_s):angle.size - MARGIN_SAMPLES]
+        usable = angle[_first_sample(time_s[run], settled):angle.size - MARGIN_SAMPLES]
         if usable.size >= 2:
             whole = max(whole, complete_revolutions(usable)[1])
     return whole
@@ -203,19 +231,25 @@ def block_revolutions(time_s: np.ndarray, angle_rad: np.ndarray, settle_s: float
 
 def monitor_signal(time_s: np.ndarray, x: np.ndarray, angle_rad: np.ndarray, teeth: int,
                    revolutions: int, points: int | None = None,
-                   shaft_orders: int = SHAFT_ORDERS, settle_s: float = 0.0) -> list[Block]:
+                   shaft_orders: int = SHAFT_ORDERS, settle_s: float = 0.0,
+                   step_settle_s: float = 0.0) -> list[Block]:
     """Every complete block of a recorded signal (``points`` per revolution: by default for the
     run's slowest revolution, :func:`~.tsa.samples_per_revolution`), the first starting at or
     after ``settle_s``. Samples whose angle is NaN (not known: a tachometer's speed steps and
     stops, ``angle.rotation_runs``) are left out and no block spans them: each run of known
-    angle (:func:`~.tsa.known_runs`) is fed on its own (:meth:`BlockMonitor.restart`).
+    angle (:func:`~.tsa.known_runs`) is fed on its own (:meth:`BlockMonitor.restart`), its
+    blocks from ``step_settle_s`` after its first sample (s: the transient of the step in the
+    gap) and with NA4's own ensemble. A wrapped angle's revolutions are counted afresh in each
+    run (the turns in a gap are not known); an unwrapped one's count on.
     """
+    time_s, x, angle_rad = (np.asarray(a, dtype=float) for a in (time_s, x, angle_rad))
     if points is None:
         points = points_per_revolution(samples_per_revolution(angle_rad), teeth)
-    time_s, x, angle_rad = (np.asarray(a, dtype=float) for a in (time_s, x, angle_rad))
     monitor = BlockMonitor(teeth, points, revolutions, shaft_orders, settle_s)
+    runs = known_runs(angle_rad)
     blocks = []
-    for run in known_runs(angle_rad):
+    for run, settled in zip(runs, _settled(time_s, runs, settle_s, step_settle_s),
+                            strict=True):
+        monitor.restart(settled)
         blocks += monitor.feed(time_s[run], x[run], angle_rad[run])
-        monitor.restart()
     return blocks
