@@ -330,7 +330,7 @@ def test_indicators_once_per_block_as_the_whole_run_gives_them():
 def test_the_monitor_grid_holds_the_slowest_speed_of_the_run():
     """The monitor's points are those of the slowest speed (live_views.monitor_points): a live
     drop from 1500 to 600 rpm (2560 samples per revolution, which 1024 points fold) makes a
-    new monitor on 4096 points; a rise keeps the grid and NA4's history; a speed profile down
+    new monitor on 4096 points; a rise keeps the monitor and its grid; a speed profile down
     to 600 rpm starts on 4096."""
     stream = SensorStream(params.updated(CFG, {"monitor_revolutions": 2}))
     first = stream.monitor
@@ -343,6 +343,40 @@ def test_the_monitor_grid_holds_the_slowest_speed_of_the_run():
                                 "speed_profile_end_rpm": 600.0,
                                 "speed_profile_duration_s": 10.0})
     assert SensorStream(ramp).monitor.points == 4096
+
+
+@needs_angle
+def test_a_live_load_change_restarts_the_blocks_after_its_transient_and_a_fault_change_not():
+    """A live load change (100 -> 300 N·m) is another operating condition: the monitor's
+    blocks after it are those that the samples from the change alone give, from a settling
+    time after it (the step's transient stays out) with NA4's own ensemble (monitor_signal of
+    those samples: a second run of the same pipeline). A fault change keeps the blocks
+    consecutive and the ensemble: NA4 trends a growing fault."""
+    from gear_vibration_sim.monitoring import FIELDS, monitor_signal
+    from gear_vibration_sim.ros import live_views
+
+    stream = SensorStream(params.updated(CFG, {"monitor_revolutions": 2}))
+    _run(stream, 25)
+    change_s = stream.stepper.time_s
+    stream.update(params.updated(stream.cfg, {"load_torque_nm": 300.0}))
+    out = _run(stream, 50, first=26)
+    rows = np.vstack(_waveform(out))
+    settle_s = live_views.monitor_settling_s(stream.cfg, integrate.CHANNELS,
+                                             stream.stepper.system)
+    x = rows[:, integrate.CHANNELS.index(integrate.vibration_channel(integrate.CHANNELS))]
+    alone = monitor_signal(rows[:, 0], x, rows[:, integrate.CHANNELS.index("driving_angle_rad")],
+                           CFG["teeth_sun"], 2, points=stream.monitor.points,
+                           settle_s=change_s + settle_s)
+    live = [dict(zip(FIELDS, m.message.data, strict=True))
+            for m in _topic(out, "condition_indicators")]
+    assert len(live) >= 8 and live[0]["start_s"] >= change_s + settle_s
+    for values, block in zip(live, alone, strict=False):
+        np.testing.assert_allclose([values[n] for n in FIELDS], block.values(), rtol=1e-9,
+                                   atol=1e-12)     # speed_variation: round-off of 0
+    stream.update(params.updated(stream.cfg, {"crack_depth_m": 1e-3}))
+    grown = [dict(zip(FIELDS, m.message.data, strict=True))
+             for m in _topic(_run(stream, 10, first=76), "condition_indicators")]
+    assert grown and grown[0]["first_revolution"] == live[-1]["first_revolution"] + 2
 
 
 @needs_angle

@@ -98,11 +98,20 @@ def driving_gear_monitor(cfg: Mapping[str, Any], channels: Sequence[str],
     """
     if cfg["monitor_revolutions"] == 0 or MONITOR_ANGLE not in channels:
         return None
-    settle_s = settling_time_s(cfg, system,
-                               housing=vibration_channel(channels) == VIBRATION_CHANNELS[0])
     return BlockMonitor(GearPair.from_config(cfg).teeth_1,
                         monitor_points(cfg, speed_profile(cfg) if speed is None else speed),
-                        cfg["monitor_revolutions"], settle_s=settle_s)
+                        cfg["monitor_revolutions"],
+                        settle_s=monitor_settling_s(cfg, channels, system))
+
+
+def monitor_settling_s(cfg: Mapping[str, Any], channels: Sequence[str],
+                       system: System | None = None) -> float:
+    """How long (s) the monitor's blocks wait after the run's start, or after a live change of
+    the operating conditions (speed, load, their profiles): ``integrate.settling_time_s`` of
+    ``cfg`` for the vibration channel of ``channels``.
+    """
+    return settling_time_s(cfg, system,
+                           housing=vibration_channel(channels) == VIBRATION_CHANNELS[0])
 
 
 def monitor_points(cfg: Mapping[str, Any], speed: Profile) -> int:

@@ -140,6 +140,10 @@ class SensorStream:
             # grid holds: live_views.monitor_points
             self.monitor = live_views.driving_gear_monitor(cfg, integrate.CHANNELS,
                                                            self.stepper.system, speed)
+        elif self.monitor is not None and changed(*integrate.PROFILE_NAMES):
+            # another operating condition: blocks after its transient, NA4's own ensemble
+            self.monitor.restart(self.stepper.time_s + live_views.monitor_settling_s(
+                cfg, integrate.CHANNELS, self.stepper.system))
         if changed("channels"):
             self._select(integrate.selected_channels(cfg["channels"]))
         self._faults = faults.describe(faults.Faults.from_config(cfg))
@@ -364,7 +368,10 @@ class SensorStream:
         ``monitor_revolutions`` or ``monitor_settle_time_constants`` starts a new block monitor
         (blocks from the next whole revolution after the settling time, counted from the run's
         start), and so does a speed or speed profile slower than the monitor's grid holds
-        (``live_views.monitor_points``); another change of speed keeps the monitor.
+        (``live_views.monitor_points``); another change of speed, load or their profiles
+        restarts the monitor's blocks a settling time later with NA4's own ensemble
+        (``BlockMonitor.restart``: one operating condition), and a fault change keeps both
+        (NA4 trends the fault's growth).
         """
         old = dict(self.cfg)
         self.stepper.apply(prepared)
