@@ -73,7 +73,7 @@ from gear_vibration_sim.model import (
     shaft_angle,
     table_position,
 )
-from gear_vibration_sim.profiles import Profile, load_profile, speed_profile
+from gear_vibration_sim.profiles import PROFILE_NAMES, Profile, load_profile, speed_profile
 from gear_vibration_sim.rk4 import (
     accelerations,
     break_columns,
@@ -503,11 +503,6 @@ class PreparedUpdate:
     load: Profile
     sensor: SensorConfig | None
     """None for a stepper without the sensor chain."""
-
-
-PROFILE_NAMES = frozenset(p.name for p in params.PROFILE_FIELDS) | {"speed_rpm",
-                                                                   "load_torque_nm"}
-"""Parameters whose change restarts the operating profiles at the current time."""
 
 
 def _mean_force_per_nm(cfg: Mapping[str, Any], system: System) -> float:

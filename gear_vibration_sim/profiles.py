@@ -47,6 +47,10 @@ PROFILE_FIELDS = params.PROFILE_FIELDS
 
 FIELDS: dict[str, params.Param] = {p.name: p for p in PROFILE_FIELDS}
 
+PROFILE_NAMES = frozenset(FIELDS) | {"speed_rpm", "load_torque_nm"}
+"""The parameters whose live change restarts both profiles at its time (``integrate.Stepper``,
+:meth:`Profile.starting_at`)."""
+
 
 def defaults() -> dict[str, Any]:
     """The default of every profile parameter."""

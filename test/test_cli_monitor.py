@@ -397,6 +397,53 @@ def test_a_speed_step_is_cut_out_of_the_tachometer_blocks(tmp_path, capsys):
                                    err_msg=name)
 
 
+@pytest.mark.parametrize("angle", ["tachometer", "true angle"])
+def test_blocks_restart_at_the_load_steps_of_the_configuration(tmp_path, capsys, angle):
+    """A ``steps`` load profile (100 -> 300 -> 100 N·m at 1.5 and 3.5 s) of a cracked gear:
+    the tachometer shows no load step, the configuration does (operating.condition_steps).
+    Before, a block ran over each step and NA4's ensemble held it: every later NA4 of the
+    cracked gear read 0.0015-0.003 (its steady 7.33). Now no block spans a step, each stretch
+    starts a settling time after it with NA4's own ensemble, and every block reads the steady
+    gear's NA4 and FM4 within 2 %, on the tachometer and on the true angle."""
+    from gear_vibration_sim.integrate import simulate
+
+    cfg = params.updated(params.defaults(), {"crack_depth_m": 1e-3, "load_profile": "steps",
+                                             "load_profile_steps": "1.5:300,3.5:100"})
+    res = simulate(cfg, 5.0)
+    run = write(tmp_path / "run.npz", list(res.channels), res.data, cfg)
+    out = tmp_path / "out.csv"
+    assert main(["monitor", str(run), "--gear", "driving", "--out", str(out)]
+                + (["--true-angle"] if angle == "true angle" else [])) == 0
+    assert capsys.readouterr().err.count("the speed or load steps at") == 2
+    a = table(out)
+    for step_s in (1.5, 3.5):
+        assert not np.any((a["start_s"] < step_s + SETTLE_S) & (a["end_s"] > step_s))
+    steady = a["end_s"] < 1.5
+    assert np.count_nonzero(~steady) >= 6
+    for name in ("fm4", "na4"):
+        np.testing.assert_allclose(a[name], np.mean(a[name][steady]), rtol=0.02, err_msg=name)
+
+
+def test_blocks_restart_at_a_recorded_live_change(tmp_path, capsys):
+    """A recording whose load was changed live (100 -> 300 N·m at 0.6 s): monitor reads the
+    change from /parameter_events; no block spans it and the first after it starts a settling
+    time later."""
+    pytest.importorskip("rclpy")
+    from test_operating import record_with_change
+
+    cfg = params.updated(params.defaults(), {"crack_depth_m": 1e-3})
+    path = tmp_path / "run.mcap"
+    changed_at = record_with_change(path, cfg, {"load_torque_nm": 300.0}, 31, 75)
+    out = tmp_path / "out.csv"
+    assert main(["monitor", str(path), "--gear", "driving", "--revolutions", "5",
+                 "--out", str(out)]) == 0
+    assert f"steps at {changed_at:.6g} s (a live change" in capsys.readouterr().err
+    a = table(out)
+    before, after = a["end_s"] <= changed_at, a["start_s"] >= changed_at + SETTLE_S
+    assert np.all(before | after) and np.count_nonzero(after) >= 3
+    np.testing.assert_allclose(a["na4"][after], np.mean(a["na4"][before]), rtol=0.02)
+
+
 @pytest.mark.parametrize("gear", ["driving", "driven"])
 def test_a_sine_speed_profile_is_smooth_rotation_on_the_tachometer(tmp_path, gear):
     """The default sine profile (1500 +- 100 rpm over 1 s) is no speed step: nothing is cut,

@@ -11,7 +11,8 @@ The shaft angle of the chosen gear comes from the once-per-revolution tachometer
 tachometers, docs/sensor.md; the revolutions of a speed step or a stop, where pulses cannot
 show the angle, cut out: no block spans them), else from the model's true angle
 ``<gear>_angle_rad`` (wrapped to [0, 2π)); ``--true-angle`` uses the true angle even when there
-is a tachometer. The signal
+is a tachometer. The steps of the run's speed and load (its configuration's profiles, an MCAP
+recording's live changes: ``operating.condition_steps``) are cut too. The signal
 (``--channel``, by default the best vibration channel the run has, :data:`VIBRATION_CHANNELS`)
 is resampled on that angle and cut into consecutive blocks of ``--revolutions`` whole
 revolutions, from the first whole revolution after the run's start-up transient
@@ -242,6 +243,33 @@ def gear_angle(run: Run, source: str, jitter_s: float) -> np.ndarray:
     return angle
 
 
+def cut_at_condition_steps(run: Run, cfg: dict[str, Any], angle: np.ndarray, topic: str
+                           ) -> np.ndarray:
+    """``angle`` (unwrapped, so that revolutions count on) with the sample at each step of the
+    run's speed or load made unknown (NaN): where its configuration's profiles and an MCAP
+    recording's live changes (``recordings.reading.read_parameter_changes``) step
+    (``operating.condition_steps``), so that no block spans an operating condition's change
+    and the next starts after its transient, with NA4's own ensemble (docs/monitoring.md).
+    """
+    from gear_vibration_sim.operating import condition_steps
+
+    changes = []
+    if run.path.suffix.lower() == ".mcap":
+        from gear_vibration_sim.recordings.reading import read_parameter_changes
+
+        changes = read_parameter_changes(run.path, topic)
+    time_s = run.column("time_s")
+    known = np.isfinite(angle)
+    angle = angle.copy()
+    angle[known] = np.unwrap(angle[known])
+    for step_s in condition_steps(cfg, changes, float(time_s[0]), float(time_s[-1])):
+        angle[min(int(np.searchsorted(time_s, step_s)), angle.size - 1)] = np.nan
+        print(f"gear-vibration-sim monitor: note: the speed or load steps at {step_s:.6g} s "
+              f"({'a live change or ' if changes else ''}the configuration's profiles): no "
+              "block spans it, the next starts after its transient", file=sys.stderr)
+    return angle
+
+
 def run(args: argparse.Namespace) -> int:
     from gear_vibration_sim.geometry import GearPair
     from gear_vibration_sim.monitoring import FIELDS, NAMES, monitor_signal
@@ -274,7 +302,8 @@ def run(args: argparse.Namespace) -> int:
     cfg = run_config(recording, args)
     pair = GearPair.from_config(cfg)
     teeth = pair.teeth_1 if args.gear == "driving" else pair.teeth_2
-    angle = gear_angle(recording, source, cfg["tacho_jitter_s"])
+    angle = cut_at_condition_steps(recording, cfg, gear_angle(recording, source,
+                                                              cfg["tacho_jitter_s"]), args.topic)
     time_s, x = recording.column("time_s"), recording.column(channel)
     settle_s = settling_time_s(cfg, housing=channel == VIBRATION_CHANNELS[0])
     whole = block_revolutions(time_s, angle, settle_s, settle_s)

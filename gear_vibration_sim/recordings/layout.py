@@ -22,6 +22,8 @@ LIBRARY = f"gear_vibration_sim {__version__} (mcap-python {mcap.__version__})"
 CONFIG_METADATA = "gear_vibration_sim"
 """Name of the metadata record holding the run's configuration (parameter name -> YAML value)."""
 ROSBAG2_METADATA = "rosbag2"
+PARAMETER_EVENTS_TOPIC = "/parameter_events"
+"""Where a recording holds each live parameter change (``rcl_interfaces/msg/ParameterEvent``)."""
 CHUNK_SIZE_LIMIT = 16 * 1024 * 1024
 """A chunk is also closed past this many uncompressed bytes."""
 ROS_DISTRO = "jazzy"

@@ -1,7 +1,8 @@
-"""Read recordings back: what a file holds (``info``) and its waveform samples (``plot``).
+"""Read recordings back: what a file holds (``info``), its waveform samples (``plot``,
+``monitor``) and its live parameter changes (``monitor``).
 
 Uses the ``mcap`` reader's summary (schemas, channels, statistics) and metadata records, and
-rosbags' CDR deserialisation for the waveform: no ROS needed. Times are ns as recorded.
+rosbags' CDR deserialisation for the messages: no ROS needed. Times are ns as recorded.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ import struct
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import yaml
@@ -20,7 +22,7 @@ from rosbags.serde import SerdeError
 
 from gear_vibration_sim import params
 from gear_vibration_sim.errors import GearVibrationError
-from gear_vibration_sim.recordings.layout import CONFIG_METADATA
+from gear_vibration_sim.recordings.layout import CONFIG_METADATA, PARAMETER_EVENTS_TOPIC
 from gear_vibration_sim.recordings.typestore import TYPESTORE
 from gear_vibration_sim.recordings.waveform import parse_waveform
 
@@ -131,3 +133,45 @@ def read_waveform(path: str | Path, topic: str = "/waveform") -> tuple[list[str]
     if not blocks:
         raise GearVibrationError(f"{path} holds no messages on {topic}")
     return channels, np.concatenate(blocks)
+
+
+PARAMETER_EVENT_TYPE = "rcl_interfaces/msg/ParameterEvent"
+"""The type of the live parameter changes a recording holds (``PARAMETER_EVENTS_TOPIC``)."""
+_VALUE_FIELDS = {1: "bool_value", 2: "integer_value", 3: "double_value", 4: "string_value"}
+"""``rcl_interfaces/msg/ParameterType`` of the scalar values the recorder writes, and their
+field in ``ParameterValue``."""
+
+
+def read_parameter_changes(path: str | Path, topic: str = "/waveform"
+                           ) -> list[tuple[float, dict[str, Any]]]:
+    """The live parameter changes of a recording, in time order: (simulated time in s on the
+    waveform's ``time_s`` clock, the values set, each as its schema types it).
+
+    The node records each change on ``PARAMETER_EVENTS_TOPIC`` at the message time of the first
+    sample it applies to; the waveform topic's first message, stamped with its newest sample's
+    time (``ros.stream``: message times are the start time + the sample's simulated time),
+    gives that clock's offset. A recording without the topic has none.
+    """
+    events: list[tuple[int, dict[str, Any]]] = []
+    offset_ns = None
+    with open(path, "rb") as f, _mcap_errors(path):
+        for schema, channel, message in make_reader(f).iter_messages(
+                topics=[topic, PARAMETER_EVENTS_TOPIC], log_time_order=True):
+            if channel.topic == topic:
+                if offset_ns is None and schema is not None and schema.name == WAVEFORM_TYPE:
+                    _, rows = parse_waveform(TYPESTORE.deserialize_cdr(message.data,
+                                                                       WAVEFORM_TYPE))
+                    offset_ns = message.log_time - round(float(rows[-1, 0]) * 1e9)
+                continue
+            if schema is None or schema.name != PARAMETER_EVENT_TYPE:
+                continue
+            event: Any = TYPESTORE.deserialize_cdr(message.data, PARAMETER_EVENT_TYPE)
+            values = {p.name: params.SCHEMA[p.name].validate(
+                          getattr(p.value, _VALUE_FIELDS[p.value.type]))
+                      for p in event.changed_parameters
+                      if p.name in params.SCHEMA and p.value.type in _VALUE_FIELDS}
+            events.append((message.log_time, values))
+    if events and offset_ns is None:
+        raise GearVibrationError(f"{path} holds live parameter changes but no {topic} samples "
+                                 "to place them on the simulated clock")
+    return [((t - (offset_ns or 0)) * 1e-9, v) for t, v in events]

@@ -47,6 +47,7 @@ from gear_vibration_sim.recordings.layout import (
     CONFIG_METADATA,
     LIBRARY,
     OFFERED_QOS,
+    PARAMETER_EVENTS_TOPIC,
     PROFILE,
     ROSBAG2_METADATA,
     config_metadata,
@@ -56,7 +57,6 @@ from gear_vibration_sim.recordings.layout import (
 from gear_vibration_sim.recordings.typestore import type_hash
 from gear_vibration_sim.ros import cdr, msgdefs
 
-PARAMETER_EVENTS_TOPIC = "/parameter_events"
 CHUNK_DURATION_NS = 1_000_000_000
 """A chunk holds less than this much simulated time (1 s)."""
 QUEUE_LENGTH = 4096

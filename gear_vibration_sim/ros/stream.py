@@ -57,7 +57,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from gear_vibration_sim import faults, integrate
+from gear_vibration_sim import faults, integrate, profiles
 from gear_vibration_sim.errors import NumericalError
 from gear_vibration_sim.monitoring import FIELDS, Block, BlockMonitor
 from gear_vibration_sim.params import NODE_NAME
@@ -140,7 +140,7 @@ class SensorStream:
             # grid holds: live_views.monitor_points
             self.monitor = live_views.driving_gear_monitor(cfg, integrate.CHANNELS,
                                                            self.stepper.system, speed)
-        elif self.monitor is not None and changed(*integrate.PROFILE_NAMES):
+        elif self.monitor is not None and changed(*profiles.PROFILE_NAMES):
             # another operating condition: blocks after its transient, NA4's own ensemble
             self.monitor.restart(self.stepper.time_s + live_views.monitor_settling_s(
                 cfg, integrate.CHANNELS, self.stepper.system))

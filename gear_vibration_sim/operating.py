@@ -1,0 +1,54 @@
+"""Where a run's operating conditions step: its speed and load, as configured and changed live.
+
+A condition-monitoring pipeline compares blocks at one operating condition: NA4 normalises by
+the mean residual variance of its run ensemble (Zakrajsek, NASA TM-105950, 1993), which a
+block over a load step (a healthy gear's NA4 108 in the block, 1e-11 in every later one)
+ruins, and a drive's own speed and torque signals gate its acquisitions. A run of the package
+records them: its configuration (the speed and load profiles, docs/profiles.md) and, in an
+MCAP recording, every live parameter change at the simulated time it applied
+(``recordings.reading.read_parameter_changes``). :func:`condition_steps` replays them as
+``integrate.Stepper`` applies them: a change of ``speed_rpm``, ``load_torque_nm`` or a
+profile parameter restarts both profiles at its time (``profiles.Profile.starting_at``), so
+the quantities may jump there; between changes a ``steps`` profile jumps at its knots.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from gear_vibration_sim.profiles import PROFILE_NAMES, Profile, load_profile, speed_profile
+
+
+def profile_steps(profile: Profile, t0_s: float, t1_s: float) -> list[float]:
+    """Times (s) in (``t0_s``, ``t1_s``) at which ``profile`` jumps: the knots of a ``steps``
+    profile where its value changes (the other kinds are continuous).
+    """
+    if profile.kind != "steps":
+        return []
+    return [profile.start_s + t for t, before, after in
+            zip(profile.times[1:], profile.values[:-1], profile.values[1:], strict=True)
+            if after != before and t0_s < profile.start_s + t < t1_s]
+
+
+def condition_steps(cfg: Mapping[str, Any], changes: Sequence[tuple[float, Mapping[str, Any]]],
+                    t0_s: float, t1_s: float) -> list[float]:
+    """Times (s, increasing) in (``t0_s``, ``t1_s``) at which the speed or the load steps in a
+    run of configuration ``cfg`` at time 0 (its profiles starting then) and the live
+    ``changes`` (simulated time, the values set), in time order: every change of a
+    :data:`PROFILE_NAMES` parameter and the jumps of the ``steps`` profiles in force.
+    """
+    steps: list[float] = []
+    current, start = dict(cfg), 0.0
+    for time_s, values in [*changes, (t1_s, {})]:
+        speed, load = (make(current).starting_at(start) for make in (speed_profile,
+                                                                       load_profile))
+        end = min(time_s, t1_s)
+        steps += profile_steps(speed, max(t0_s, start), end)
+        steps += profile_steps(load, max(t0_s, start), end)
+        if any(current.get(n) != v for n, v in values.items() if n in PROFILE_NAMES):
+            if t0_s < time_s < t1_s:
+                steps.append(time_s)
+            start = time_s
+        current.update(values)
+    return sorted(set(steps))

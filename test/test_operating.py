@@ -1,0 +1,100 @@
+"""operating.condition_steps against the stepper's own profiles; the recording's live changes.
+
+The reference for where the speed and load step is ``integrate.Stepper`` itself: its running
+profiles (``speed_profile``, ``load_profile``) sampled every sample interval, before and after
+live changes applied as the node applies them, and their jumps found numerically.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gear_vibration_sim import params
+from gear_vibration_sim.integrate import Stepper
+from gear_vibration_sim.operating import condition_steps, profile_steps
+from gear_vibration_sim.profiles import speed_profile
+
+CFG = params.updated(params.defaults(), {
+    "speed_profile": "steps", "speed_profile_steps": "1:600,3:1500",
+    "load_profile": "steps", "load_profile_steps": "2:300,2.2:300"})
+
+
+def stepper_jumps(cfg, changes, end_s):
+    """Times at which the stepper's speed or load jumps, live ``changes`` applied at their
+    times (rounded to its samples): the values it holds, sampled at its sample rate."""
+    stepper = Stepper(cfg, sensor=False)
+    fs = cfg["sample_rate_hz"]
+    values, times = [], []
+    for time_s, change in [*changes, (end_s, None)]:
+        n = round(time_s * fs) - round(stepper.time_s * fs)
+        t = stepper.time_s + np.arange(n) / fs
+        values.append(np.column_stack((stepper.speed_profile.value(t),
+                                       stepper.load_profile.value(t))))
+        times.append(t)
+        stepper.advance(n)
+        if change is not None:
+            stepper.update(params.updated(stepper.config, change))
+    t, v = np.concatenate(times), np.vstack(values)
+    jump = np.any(np.abs(np.diff(v, axis=0)) > 1e-9, axis=1)
+    return list(t[1:][jump])
+
+
+def test_the_steps_of_the_configured_profiles_are_where_the_stepper_jumps():
+    """Speed steps at 1 and 3 s, a load step at 2 s; the load's second knot (2.2 s, the same
+    300 N·m) is no step."""
+    got = condition_steps(CFG, [], 0.0, 4.0)
+    assert got == pytest.approx([1.0, 2.0, 3.0])
+    assert got == pytest.approx(stepper_jumps(CFG, [], 4.0), abs=1 / CFG["sample_rate_hz"])
+    assert condition_steps(CFG, [], 1.5, 2.5) == pytest.approx([2.0])
+
+
+def test_a_live_change_restarts_the_profiles_and_a_fault_change_does_not():
+    """A live load change at 2.5 s is a step itself, and restarts both profiles there: the
+    speed returns to its base 1500 rpm (from 600) and steps again 1 and 3 s later, the
+    configured 3 s step gone; a live crack at 4 s changes no operating condition."""
+    changes = [(2.5, {"load_torque_nm": 150.0}), (4.0, {"crack_depth_m": 1e-3})]
+    got = condition_steps(CFG, changes, 0.0, 6.0)
+    assert got == pytest.approx([1.0, 2.0, 2.5, 3.5, 4.5, 5.5])
+    assert got == pytest.approx(stepper_jumps(CFG, changes, 6.0),
+                                abs=1 / CFG["sample_rate_hz"])
+
+
+def test_only_a_steps_profile_jumps():
+    ramp = speed_profile(params.updated(params.defaults(), {"speed_profile": "ramp"}))
+    assert profile_steps(ramp, 0.0, 100.0) == []
+    assert condition_steps(params.defaults(), [], 0.0, 100.0) == []
+
+
+def record_with_change(path, cfg, change, at_tick, ticks):
+    """Record ``ticks`` ticks of the node's stream as the node does, ``change`` applied live
+    before tick ``at_tick`` and recorded at the message time of the first sample it applies
+    to; returns the simulated time of the change (s)."""
+    from gear_vibration_sim.ros.recorder import McapRecorder
+    from gear_vibration_sim.ros.stream import SensorStream
+
+    stream = SensorStream(cfg, start_time_ns=1_700_000_000_000_000_000)
+    with McapRecorder(path.parent, "gear_vibration", cfg, path=path, synchronous=True) as rec:
+        for k in range(1, ticks + 1):
+            if k == at_tick:
+                changed_at = stream.sim_time_s
+                stream.update(params.updated(stream.cfg, change))
+                rec.write_parameters(change, stream.next_time_ns)
+            for out in stream.advance_to(k / cfg["publish_rate_hz"]):
+                rec.write(out.topic, out.message, out.time_ns)
+    return changed_at
+
+
+def test_a_recordings_live_changes_are_read_on_the_waveforms_clock(tmp_path):
+    """A recording as the node writes it (SensorStream's messages, a live change recorded at
+    the message time of the first sample it applies to): read_parameter_changes gives the
+    change at that sample's time_s, its values typed by the schema."""
+    pytest.importorskip("rclpy")
+    from gear_vibration_sim.recordings.reading import read_parameter_changes
+
+    path = tmp_path / "run.mcap"
+    change = {"load_torque_nm": 250.0, "speed_profile": "ramp"}
+    changed_at = record_with_change(path, params.defaults(), change, 6, 10)
+    ((time_s, values),) = read_parameter_changes(path)
+    assert time_s == pytest.approx(changed_at, abs=1e-9) and changed_at > 0.09
+    assert values == change and isinstance(values["load_torque_nm"], float)
