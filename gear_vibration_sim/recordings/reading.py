@@ -155,14 +155,9 @@ def read_parameter_changes(path: str | Path, topic: str = "/waveform"
     events: list[tuple[int, dict[str, Any]]] = []
     offset_ns = None
     with open(path, "rb") as f, _mcap_errors(path):
-        for schema, channel, message in make_reader(f).iter_messages(
-                topics=[topic, PARAMETER_EVENTS_TOPIC], log_time_order=True):
-            if channel.topic == topic:
-                if offset_ns is None and schema is not None and schema.name == WAVEFORM_TYPE:
-                    _, rows = parse_waveform(TYPESTORE.deserialize_cdr(message.data,
-                                                                       WAVEFORM_TYPE))
-                    offset_ns = message.log_time - round(float(rows[-1, 0]) * 1e9)
-                continue
+        reader = make_reader(f)
+        for schema, _, message in reader.iter_messages(topics=[PARAMETER_EVENTS_TOPIC],
+                                                       log_time_order=True):
             if schema is None or schema.name != PARAMETER_EVENT_TYPE:
                 continue
             event: Any = TYPESTORE.deserialize_cdr(message.data, PARAMETER_EVENT_TYPE)
@@ -171,6 +166,14 @@ def read_parameter_changes(path: str | Path, topic: str = "/waveform"
                       for p in event.changed_parameters
                       if p.name in params.SCHEMA and p.value.type in _VALUE_FIELDS}
             events.append((message.log_time, values))
+        if events:
+            for schema, _, message in reader.iter_messages(topics=[topic],
+                                                           log_time_order=True):
+                if schema is not None and schema.name == WAVEFORM_TYPE:
+                    _, rows = parse_waveform(TYPESTORE.deserialize_cdr(message.data,
+                                                                       WAVEFORM_TYPE))
+                    offset_ns = message.log_time - round(float(rows[-1, 0]) * 1e9)
+                break
     if events and offset_ns is None:
         raise GearVibrationError(f"{path} holds live parameter changes but no {topic} samples "
                                  "to place them on the simulated clock")
