@@ -246,21 +246,26 @@ def response_panel_figures(curves: ResponseCurves, *, title: str = "") -> dict[s
 
 # --- condition monitoring (gear-vibration-sim monitor) ---------------------------------------
 
-def monitoring_figure(start_s: np.ndarray, indicators: Mapping[str, np.ndarray],
-                      tooth: np.ndarray, tsa: np.ndarray, residual: np.ndarray, *,
-                      unit: str, title: str = "") -> Figure:
+def monitoring_figure(start_s: np.ndarray, end_s: np.ndarray,
+                      indicators: Mapping[str, np.ndarray], tooth: np.ndarray, tsa: np.ndarray,
+                      residual: np.ndarray, *, unit: str, title: str = "") -> Figure:
     """Condition indicators against block start time (one small panel each, three per row),
-    and below them the last block's TSA and residual signal over one revolution.
+    their lines broken where a block does not start at the end of the one before (a stretch
+    with no block: a speed or load step, a stop), and below them the last block's TSA and
+    residual signal over one revolution.
 
-    ``tooth``: the abscissa of the TSA in teeth (angle × teeth / 2π: tooth k meshes at k);
-    ``unit``: the signal's channel name, for the TSA axes.
+    ``end_s``: each block's end (s); ``tooth``: the abscissa of the TSA in teeth (angle ×
+    teeth / 2π: tooth k meshes at k); ``unit``: the signal's channel name, for the TSA axes.
     """
+    start_s, end_s = np.asarray(start_s, dtype=float), np.asarray(end_s, dtype=float)
+    gaps = 1 + np.flatnonzero(start_s[1:] > end_s[:-1] + 1e-9 * np.abs(end_s[:-1]))
     rows = -(-len(indicators) // 3)
     fig = new_figure((11.0, 2.0 * rows + 4.6))
     grid = fig.add_gridspec(rows + 2, 3)
     for i, (name, values) in enumerate(indicators.items()):
         ax = fig.add_subplot(grid[i // 3, i % 3])
-        ax.plot(start_s, values, ".-", lw=0.8, ms=3)
+        ax.plot(np.insert(start_s, gaps, np.nan),
+                np.insert(np.asarray(values, dtype=float), gaps, np.nan), ".-", lw=0.8, ms=3)
         ax.set_title(name, fontsize="medium")
         ax.grid(True, lw=0.3)
         if i // 3 == rows - 1:

@@ -148,3 +148,16 @@ def test_spectrogram_figure_shows_the_levels_and_the_lines(tmp_path):
     np.testing.assert_array_equal(ax.lines[0].get_ydata(), 50.0)
     assert bar.get_ylabel() == "amplitude (dB re max)"
     png_size(plots.save(fig, tmp_path / "spectrogram.png"))
+
+
+def test_the_monitoring_figure_breaks_its_lines_where_no_block_is():
+    """Blocks 0-0.4 and 0.4-0.8 s, then none until 1.6 s (a cut speed step): the indicator
+    lines join the first two and break before the third, as the CSV rows say."""
+    start, end = np.array([0.0, 0.4, 1.6, 2.0]), np.array([0.4, 0.8, 2.0, 2.4])
+    tooth = np.arange(64) / 64 * 19
+    fig = plots.monitoring_figure(start, end, {"fm4": np.array([3.0, 3.1, 2.9, 3.0])}, tooth,
+                                  np.sin(tooth), np.cos(tooth), unit="m/s²")
+    (line,) = fig.axes[0].get_lines()
+    x, y = (np.asarray(a, dtype=float) for a in line.get_data())
+    np.testing.assert_array_equal(np.isnan(x), [False, False, True, False, False])
+    np.testing.assert_array_equal(y[~np.isnan(y)], [3.0, 3.1, 2.9, 3.0])

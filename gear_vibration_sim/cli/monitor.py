@@ -339,7 +339,7 @@ def run(args: argparse.Namespace) -> int:
 
         last = blocks[-1].components
         figure = plots.monitoring_figure(
-            table[:, 0], {n: table[:, FIELDS.index(n)] for n in NAMES},
+            table[:, 0], table[:, 1], {n: table[:, FIELDS.index(n)] for n in NAMES},
             np.arange(points) * teeth / points, last.tsa, last.residual, unit=channel,
             title=f"{args.run.name}: {args.gear} gear ({teeth} teeth), {channel}, "
                   f"{args.revolutions} revolutions per block")
