@@ -9,34 +9,44 @@ MCAP recording, every live parameter change at the simulated time it applied
 (``recordings.reading.read_parameter_changes``). :func:`condition_steps` replays them as
 ``integrate.Stepper`` applies them: a change of ``speed_rpm``, ``load_torque_nm`` or a
 profile parameter restarts both profiles at its time (``profiles.Profile.starting_at``), so
-the quantities may jump there; between changes a ``steps`` profile jumps at its knots.
+the quantities may jump there; between changes a ``steps`` profile jumps at its knots, and a
+``ramp`` or ``file`` segment faster than the system settles acts as a step.
 """
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 from gear_vibration_sim.profiles import PROFILE_NAMES, Profile, load_profile, speed_profile
 
 
-def profile_steps(profile: Profile, t0_s: float, t1_s: float) -> list[float]:
-    """Times (s) in (``t0_s``, ``t1_s``) at which ``profile`` jumps: the knots of a ``steps``
-    profile where its value changes (the other kinds are continuous).
+def profile_steps(profile: Profile, t0_s: float, t1_s: float, within_s: float = 0.0
+                  ) -> list[float]:
+    """Times (s) in (``t0_s``, ``t1_s``) at which ``profile`` steps: the knots of a ``steps``
+    profile where its value changes, and both ends of a ``ramp`` or ``file`` segment that
+    changes the value in less than ``within_s`` (s: a change faster than the system settles
+    excites it as a step does). A sine is no step.
     """
-    if profile.kind != "steps":
+    if profile.kind in ("constant", "sine"):
         return []
-    return [profile.start_s + t for t, before, after in
-            zip(profile.times[1:], profile.values[:-1], profile.values[1:], strict=True)
-            if after != before and t0_s < profile.start_s + t < t1_s]
+    times = [profile.start_s + t for t in profile.times]
+    steps = []
+    for (a, b), (before, after) in zip(itertools.pairwise(times),
+                                       itertools.pairwise(profile.values), strict=True):
+        if after != before:
+            steps += [b] if profile.kind == "steps" else [a, b] if b - a < within_s else []
+    return sorted({t for t in steps if t0_s < t < t1_s})
 
 
 def condition_steps(cfg: Mapping[str, Any], changes: Sequence[tuple[float, Mapping[str, Any]]],
-                    t0_s: float, t1_s: float) -> list[float]:
+                    t0_s: float, t1_s: float, within_s: float = 0.0) -> list[float]:
     """Times (s, increasing) in (``t0_s``, ``t1_s``) at which the speed or the load steps in a
     run of configuration ``cfg`` at time 0 (its profiles starting then) and the live
     ``changes`` (simulated time, the values set), in time order: every change of a
-    :data:`PROFILE_NAMES` parameter and the jumps of the ``steps`` profiles in force.
+    ``profiles.PROFILE_NAMES`` parameter and the steps of the profiles in force
+    (:func:`profile_steps`, ``within_s``).
     """
     steps: list[float] = []
     current, start = dict(cfg), 0.0
@@ -44,8 +54,8 @@ def condition_steps(cfg: Mapping[str, Any], changes: Sequence[tuple[float, Mappi
         speed, load = (make(current).starting_at(start) for make in (speed_profile,
                                                                        load_profile))
         end = min(time_s, t1_s)
-        steps += profile_steps(speed, max(t0_s, start), end)
-        steps += profile_steps(load, max(t0_s, start), end)
+        steps += profile_steps(speed, max(t0_s, start), end, within_s)
+        steps += profile_steps(load, max(t0_s, start), end, within_s)
         if any(current.get(n) != v for n, v in values.items() if n in PROFILE_NAMES):
             if t0_s < time_s < t1_s:
                 steps.append(time_s)

@@ -270,13 +270,14 @@ def _pulse(rows, column, k0, k, position, width, jitter, jitter_normals, s, coun
     """A crossing detected at sample k0 + k, at ``position`` (samples) before jitter: its
     jittered instant to ``crossings[s, count]``, its pulse into ``rows[:, column]`` (from that
     instant, or from one sample before the detection if the jitter put it earlier, whose
-    samples are handed out as 0; for ``width`` samples), and to ``pending[s, kept]`` if it
+    samples are handed out as 0, and never before the first sample, which has no sample
+    before it; for ``width`` samples), and to ``pending[s, kept]`` if it
     lasts beyond the rows; returns (count + 1, the pending pulses).
     """
     if jitter:
         position += jitter * jitter_normals[s, count]
     crossings[s, count] = position
-    position = max(position, k0 + k - 1.0)
+    position = max(position, k0 + k - 1.0, 0.0)     # a rising edge in the samples
     lo = max(k0 + k, math.ceil(position))
     if _fill(rows, column, k0, lo, position, width) > k0 + rows.shape[0]:
         pending[s, kept, 0], pending[s, kept, 1] = lo, position

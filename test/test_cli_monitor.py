@@ -370,7 +370,7 @@ def test_a_speed_step_is_cut_out_of_the_tachometer_blocks(tmp_path, capsys):
     assert main(["monitor", str(run), "--gear", "driving", "--revolutions", "2",
                  "--out", str(tacho)]) == 0
     notes = capsys.readouterr().err
-    assert notes.count("shows no smooth rotation") == 2 and "from 1.48 s to 1.55 s" in notes
+    assert notes.count("shows no smooth rotation") == 2 and "from 1.480000 s to 1.550000 s" in notes
     assert main(["monitor", str(run), "--gear", "driving", "--revolutions", "2", "--true-angle",
                  "--out", str(true)]) == 0
     a, b = table(tacho), table(true)
@@ -437,7 +437,7 @@ def test_blocks_restart_at_a_recorded_live_change(tmp_path, capsys):
     out = tmp_path / "out.csv"
     assert main(["monitor", str(path), "--gear", "driving", "--revolutions", "5",
                  "--out", str(out)]) == 0
-    assert f"steps at {changed_at:.6g} s (a live change" in capsys.readouterr().err
+    assert f"steps at {changed_at:.6f} s (a live change)" in capsys.readouterr().err
     a = table(out)
     before, after = a["end_s"] <= changed_at, a["start_s"] >= changed_at + SETTLE_S
     assert np.all(before | after) and np.count_nonzero(after) >= 3

@@ -326,3 +326,19 @@ def test_known_runs_and_revolution_samples_measure_each_run_apart():
     assert fewest == pytest.approx(1000) and most == pytest.approx(2000)
     with pytest.raises(ParameterError, match="angle_rad"):
         revolution_samples(np.array([np.nan, 1.0, np.nan]))
+
+
+def test_rotation_runs_cut_two_steps_a_few_revolutions_apart():
+    """Steps 25 -> 24.5 Hz at 1.5 s and back to 25 Hz at 1.7 s (an outside review: their
+    flagged pulses chained, the cut fell between the steps and the run before kept the first
+    step within the three pulses a run's check left unchecked at its end): no run holds a
+    revolution with a step; the runs' ends next to a cut are checked too."""
+    turns = np.arange(1, 100, dtype=float)
+    at_first, at_second = 25.0 * 1.5, 25.0 * 1.5 + 24.5 * 0.2
+    pulses = np.where(turns <= at_first, turns / 25.0,
+                      np.where(turns <= at_second, 1.5 + (turns - at_first) / 24.5,
+                               1.7 + (turns - at_second) / 25.0))
+    for run in rotation_runs(pulses, 1 / FS):
+        inside = pulses[run]
+        for step_s in (1.5, 1.7):
+            assert not inside[0] < step_s < inside[-1]

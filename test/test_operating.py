@@ -98,3 +98,19 @@ def test_a_recordings_live_changes_are_read_on_the_waveforms_clock(tmp_path):
     ((time_s, values),) = read_parameter_changes(path)
     assert time_s == pytest.approx(changed_at, abs=1e-9) and changed_at > 0.09
     assert values == change and isinstance(values["load_torque_nm"], float)
+
+
+def test_a_ramp_or_file_segment_faster_than_the_settling_is_a_step(tmp_path):
+    """A load file going 100 -> 300 N·m over 1 ms at 1 s changes faster than the system
+    settles (59 ms at the defaults): both ends of that segment are steps; the slow segments
+    (300 -> 200 N·m over 1 s) and a 20 s ramp are not, nor anything with within_s = 0."""
+    path = tmp_path / "load.csv"
+    path.write_text("time_s,load_torque_nm\n0,100\n1,100\n1.001,300\n2,300\n3,200\n")
+    cfg = params.updated(params.defaults(), {"load_profile": "file",
+                                             "load_profile_file": str(path)})
+    assert condition_steps(cfg, [], 0.0, 4.0, within_s=0.059) == pytest.approx([1.0, 1.001])
+    assert condition_steps(cfg, [], 0.0, 4.0) == []
+    ramp = params.updated(params.defaults(), {"speed_profile": "ramp"})
+    assert condition_steps(ramp, [], 0.0, 30.0, within_s=0.059) == []
+    quick = params.updated(ramp, {"speed_profile_duration_s": 0.01})
+    assert condition_steps(quick, [], 0.0, 30.0, within_s=0.059) == pytest.approx([0.01])

@@ -335,6 +335,17 @@ def test_a_jitter_larger_than_the_pulse_loses_no_pulse():
     drawn = np.maximum(crossings * fs, detected - 1)
     assert crossings.size == 75 and np.count_nonzero(crossings * fs < detected - 1) > 20
     np.testing.assert_allclose(pulse_times(t, pulses) * fs, drawn + 1, rtol=0, atol=1e-6)
+    # a crossing at the first sample (angle 0 there) jittered early: drawn from that sample
+    at_zero = np.mod(2 * np.pi * 25.0 * t, 2 * np.pi)
+    early = 0
+    for seed in range(6):
+        pulses, crossings = run_tacho(make(tacho_pulse_width_s=width, tacho_jitter_s=sigma,
+                                           noise_seed=seed), at_zero, [len(t)])
+        found = pulse_times(t, pulses)
+        assert found.size == crossings.size == 75
+        assert found[0] * fs == pytest.approx(max(crossings[0] * fs, 0.0) + 1, abs=1e-6)
+        early += crossings[0] < -1 / fs
+    assert early >= 2
 
 
 # --- streaming ---------------------------------------------------------------------------------

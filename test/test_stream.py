@@ -1,6 +1,7 @@
 """SensorStream: the node's message stream, computed without an executor or DDS."""
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -329,16 +330,17 @@ def test_indicators_once_per_block_as_the_whole_run_gives_them():
 @needs_angle
 def test_the_monitor_grid_holds_the_slowest_speed_of_the_run():
     """The monitor's points are those of the slowest speed (live_views.monitor_points): a live
-    drop from 1500 to 600 rpm (2560 samples per revolution, which 1024 points fold) makes a
-    new monitor on 4096 points; a rise keeps the monitor and its grid; a speed profile down
-    to 600 rpm starts on 4096."""
+    drop from 1500 to 600 rpm (2560 samples per revolution, which 1024 points fold) puts the
+    monitor on 4096 points; a rise keeps its grid; a speed profile down to 600 rpm starts on
+    4096."""
     stream = SensorStream(params.updated(CFG, {"monitor_revolutions": 2}))
-    first = stream.monitor
-    assert first is not None and first.points == 1024
+    assert stream.monitor is not None and stream.monitor.points == 1024
     stream.update(params.updated(stream.cfg, {"speed_rpm": 3000.0}))
-    assert stream.monitor is first
+    assert stream.monitor.points == 1024
     stream.update(params.updated(stream.cfg, {"speed_rpm": 600.0}))
-    assert stream.monitor is not first and stream.monitor.points == 4096
+    assert stream.monitor.points == 4096
+    stream.update(params.updated(stream.cfg, {"speed_rpm": 1500.0}))
+    assert stream.monitor.points == 4096
     ramp = params.updated(CFG, {"monitor_revolutions": 2, "speed_profile": "ramp",
                                 "speed_profile_end_rpm": 600.0,
                                 "speed_profile_duration_s": 10.0})
@@ -349,34 +351,59 @@ def test_the_monitor_grid_holds_the_slowest_speed_of_the_run():
 def test_a_live_load_change_restarts_the_blocks_after_its_transient_and_a_fault_change_not():
     """A live load change (100 -> 300 N·m) is another operating condition: the monitor's
     blocks after it are those that the samples from the change alone give, from a settling
-    time after it (the step's transient stays out) with NA4's own ensemble (monitor_signal of
-    those samples: a second run of the same pipeline). A fault change keeps the blocks
-    consecutive and the ensemble: NA4 trends a growing fault."""
+    time after it (the step's transient stays out) with NA4's own ensemble, the revolutions
+    counted from the run's start (monitor_signal of those samples on the run's unwrapped
+    angle: a second run of the same pipeline). A live crack later changes no operating
+    condition: the blocks go on, the same second run's, NA4 trending the fault."""
     from gear_vibration_sim.monitoring import FIELDS, monitor_signal
     from gear_vibration_sim.ros import live_views
 
     stream = SensorStream(params.updated(CFG, {"monitor_revolutions": 2}))
-    _run(stream, 25)
+    out = _run(stream, 25)
     change_s = stream.stepper.time_s
     stream.update(params.updated(stream.cfg, {"load_torque_nm": 300.0}))
-    out = _run(stream, 50, first=26)
-    rows = np.vstack(_waveform(out))
+    since = _run(stream, 40, first=26)
+    stream.update(params.updated(stream.cfg, {"crack_depth_m": 1e-3}))
+    since += _run(stream, 20, first=66)
+    rows = np.vstack(_waveform(out + since))
+    angle = np.unwrap(rows[:, integrate.CHANNELS.index("driving_angle_rad")])
+    x = rows[:, integrate.CHANNELS.index(integrate.vibration_channel(integrate.CHANNELS))]
     settle_s = live_views.monitor_settling_s(stream.cfg, integrate.CHANNELS,
                                              stream.stepper.system)
-    x = rows[:, integrate.CHANNELS.index(integrate.vibration_channel(integrate.CHANNELS))]
-    alone = monitor_signal(rows[:, 0], x, rows[:, integrate.CHANNELS.index("driving_angle_rad")],
-                           CFG["teeth_sun"], 2, points=stream.monitor.points,
-                           settle_s=change_s + settle_s)
+    later = rows[:, 0] >= change_s - 0.5 / FS
+    alone = monitor_signal(rows[later, 0], x[later], angle[later], CFG["teeth_sun"], 2,
+                           points=stream.monitor.points, settle_s=change_s + settle_s)
     live = [dict(zip(FIELDS, m.message.data, strict=True))
-            for m in _topic(out, "condition_indicators")]
-    assert len(live) >= 8 and live[0]["start_s"] >= change_s + settle_s
-    for values, block in zip(live, alone, strict=False):
+            for m in _topic(since, "condition_indicators")]
+    assert len(live) >= 12 and len(alone) - 1 <= len(live) <= len(alone)
+    # the first whole revolution after the transient, counted from the run's start (25 rev/s)
+    assert live[0]["start_s"] >= change_s + settle_s
+    assert live[0]["first_revolution"] == math.ceil((change_s + settle_s) * 25.0)
+    for values, block in zip(live, alone[:len(live)], strict=True):
         np.testing.assert_allclose([values[n] for n in FIELDS], block.values(), rtol=1e-9,
                                    atol=1e-12)     # speed_variation: round-off of 0
-    stream.update(params.updated(stream.cfg, {"crack_depth_m": 1e-3}))
-    grown = [dict(zip(FIELDS, m.message.data, strict=True))
-             for m in _topic(_run(stream, 10, first=76), "condition_indicators")]
-    assert grown and grown[0]["first_revolution"] == live[-1]["first_revolution"] + 2
+
+
+@needs_angle
+def test_a_live_drop_below_the_grid_refines_it_after_the_transient():
+    """A live drop to 600 rpm, slower than the 1024 points hold: the next block is on 4096
+    points, starts a settling time after the change and counts the revolutions on."""
+    from gear_vibration_sim.monitoring import FIELDS
+    from gear_vibration_sim.ros import live_views
+
+    stream = SensorStream(params.updated(CFG, {"monitor_revolutions": 2}))
+    before = [dict(zip(FIELDS, m.message.data, strict=True))
+              for m in _topic(_run(stream, 21), "condition_indicators")]
+    change_s = stream.stepper.time_s
+    stream.update(params.updated(stream.cfg, {"speed_rpm": 600.0}))
+    settle_s = live_views.monitor_settling_s(stream.cfg, integrate.CHANNELS,
+                                             stream.stepper.system)
+    after = [dict(zip(FIELDS, m.message.data, strict=True))
+             for m in _topic(_run(stream, 30, first=22), "condition_indicators")]
+    assert stream.monitor.points == 4096 and after
+    assert after[0]["start_s"] >= change_s + settle_s
+    assert after[0]["first_revolution"] > before[-1]["first_revolution"]
+    np.testing.assert_allclose([v["shaft_speed_rpm"] for v in after], 600.0, rtol=1e-9)
 
 
 @needs_angle

@@ -135,7 +135,8 @@ def run_config(run: Run, args: argparse.Namespace) -> dict[str, Any]:
     base = params.defaults()
     if run.config is None:
         print(f"gear-vibration-sim monitor: note: {run.path.name} carries no configuration; "
-              "the gear parameters are the defaults with --params/--set", file=sys.stderr)
+              "the gear parameters are the defaults with --params/--set, and only the "
+              "tachometer can show a step of its speed (none of its load)", file=sys.stderr)
     else:
         base = params.updated(base, {k: v for k, v in run.config.items() if k in params.SCHEMA})
     return params.resolve(args.params, args.assignments, base=base)
@@ -178,9 +179,11 @@ def signal_channel(channels: list[str], requested: str | None) -> str:
                              ) from None
 
 
-def gear_angle(run: Run, source: str, jitter_s: float) -> np.ndarray:
+def gear_angle(run: Run, source: str, jitter_s: float
+               ) -> tuple[np.ndarray, list[tuple[float, float]]]:
     """The gear's shaft angle per sample (rad; NaN where it is not known: before the first and
-    after the last tachometer pulse, and in the revolutions of a speed step or a stop): the
+    after the last tachometer pulse, and in the revolutions of a speed step or a stop), and
+    the stretches (s, from, to) between the first and the last pulse where it is not: the
     angle channel, or the tachometer's pulses freed of their jitter ``jitter_s`` (s, the run's
     ``tacho_jitter_s``; ``monitoring.angle.smooth_pulse_times``) in each run of smooth rotation
     (``monitoring.angle.rotation_runs``), pulse i at 2π·i. The sensor chain's pulse edges ramp
@@ -199,7 +202,7 @@ def gear_angle(run: Run, source: str, jitter_s: float) -> np.ndarray:
     from gear_vibration_sim.sensor import TACHO_DELAY_SAMPLES
 
     if source.endswith("_angle_rad"):
-        return run.column(source)
+        return run.column(source), []
     time_s, tacho = run.column("time_s"), run.column(source)
     pulses = pulse_times(time_s, tacho)
     interval_s = float(np.median(np.diff(time_s))) if time_s.size > 1 else 0.0
@@ -233,23 +236,20 @@ def gear_angle(run: Run, source: str, jitter_s: float) -> np.ndarray:
         angle[span] = (angle_from_pulses(time_s[span], times, extend_samples=margin)
                        + 2 * math.pi * piece.start)
     ends = [(pulses[0], pulses[0])] + [(pulses[r.start], pulses[r.stop - 1]) for r in runs]
-    for (_, lost_from), (lost_to, _) in zip(ends, [*ends[1:], (pulses[-1], pulses[-1])],
-                                            strict=True):
-        if lost_to > lost_from:
-            print(f"gear-vibration-sim monitor: note: {source} shows no smooth rotation from "
-                  f"{lost_from:.6g} s to {lost_to:.6g} s (a speed step, a stop, or too fast a "
-                  "speed change for once-per-revolution pulses): the angle is not known "
-                  "there and no block spans it", file=sys.stderr)
-    return angle
+    lost = [(float(lost_from), float(lost_to)) for (_, lost_from), (lost_to, _)
+            in zip(ends, [*ends[1:], (pulses[-1], pulses[-1])], strict=True)
+            if lost_to > lost_from]
+    return angle, lost
 
 
-def cut_at_condition_steps(run: Run, cfg: dict[str, Any], angle: np.ndarray, topic: str
-                           ) -> np.ndarray:
+def cut_at_condition_steps(run: Run, cfg: dict[str, Any], angle: np.ndarray, topic: str,
+                           settle_s: float) -> np.ndarray:
     """``angle`` (unwrapped, so that revolutions count on) with the sample at each step of the
     run's speed or load made unknown (NaN): where its configuration's profiles and an MCAP
     recording's live changes (``recordings.reading.read_parameter_changes``) step
-    (``operating.condition_steps``), so that no block spans an operating condition's change
-    and the next starts after its transient, with NA4's own ensemble (docs/monitoring.md).
+    (``operating.condition_steps``; a ramp or file segment faster than the settling time
+    ``settle_s`` too), so that no block spans an operating condition's change and the next
+    starts after its transient, with NA4's own ensemble (docs/monitoring.md).
     """
     from gear_vibration_sim.operating import condition_steps
 
@@ -259,14 +259,16 @@ def cut_at_condition_steps(run: Run, cfg: dict[str, Any], angle: np.ndarray, top
 
         changes = read_parameter_changes(run.path, topic)
     time_s = run.column("time_s")
-    known = np.isfinite(angle)
-    angle = angle.copy()
-    angle[known] = np.unwrap(angle[known])
-    for step_s in condition_steps(cfg, changes, float(time_s[0]), float(time_s[-1])):
+    # a tachometer's angle (NaN where not known) counts its pulses already; the true angle is
+    # wrapped
+    angle = np.unwrap(angle) if np.all(np.isfinite(angle)) else angle.copy()
+    live = {t for t, _ in changes}
+    for step_s in condition_steps(cfg, changes, float(time_s[0]), float(time_s[-1]),
+                                  settle_s):
         angle[min(int(np.searchsorted(time_s, step_s)), angle.size - 1)] = np.nan
-        print(f"gear-vibration-sim monitor: note: the speed or load steps at {step_s:.6g} s "
-              f"({'a live change or ' if changes else ''}the configuration's profiles): no "
-              "block spans it, the next starts after its transient", file=sys.stderr)
+        print(f"gear-vibration-sim monitor: note: the speed or load steps at {step_s:.6f} s "
+              f"({'a live change' if step_s in live else 'the configuration'}): no block "
+              f"spans it, the next starts {settle_s:.4g} s after it", file=sys.stderr)
     return angle
 
 
@@ -302,16 +304,26 @@ def run(args: argparse.Namespace) -> int:
     cfg = run_config(recording, args)
     pair = GearPair.from_config(cfg)
     teeth = pair.teeth_1 if args.gear == "driving" else pair.teeth_2
-    angle = cut_at_condition_steps(recording, cfg, gear_angle(recording, source,
-                                                              cfg["tacho_jitter_s"]), args.topic)
+    angle, lost = gear_angle(recording, source, cfg["tacho_jitter_s"])
+    for lost_from, lost_to in lost:
+        print(f"gear-vibration-sim monitor: note: {source} shows no smooth rotation from "
+              f"{lost_from:.6f} s to {lost_to:.6f} s (a speed step, a stop, or too fast a "
+              "speed change for once-per-revolution pulses): the angle is not known there and "
+              "no block spans it", file=sys.stderr)
+    angle = cut_at_condition_steps(recording, cfg, angle, args.topic,
+                                   settling_time_s(cfg, housing=channel == VIBRATION_CHANNELS[0]))
     time_s, x = recording.column("time_s"), recording.column(channel)
     settle_s = settling_time_s(cfg, housing=channel == VIBRATION_CHANNELS[0])
-    whole = block_revolutions(time_s, angle, settle_s, settle_s)
+    step_settle_s = settle_s
+    if lost and lost[0][1] <= float(np.nanmin(np.where(np.isfinite(angle), time_s, np.nan))):
+        # the pulses before the first stretch were cut: it starts after a step's transient
+        settle_s = max(settle_s, lost[0][1] + step_settle_s)
+    whole = block_revolutions(time_s, angle, settle_s, step_settle_s)
     if whole < args.revolutions:
         stretches = len(known_runs(angle))
-        where = (f"in the longest of the {stretches} stretches of smooth rotation on {source} "
-                 f"(no block spans a speed step; each stretch after the first from "
-                 f"{settle_s:.4g} s after it starts)" if stretches > 1 else "in the run")
+        where = (f"in the longest of the {stretches} stretches of the run between steps of "
+                 f"its speed or load (no block spans one; each stretch after one from "
+                 f"{step_settle_s:.4g} s after it starts)" if stretches > 1 else "in the run")
         settling = (f"after its start-up ({settle_s:.4g} s, monitor_settle_time_constants="
                     f"{cfg['monitor_settle_time_constants']:g}) with {MARGIN_SAMPLES} samples "
                     "beyond each end")
@@ -330,7 +342,7 @@ def run(args: argparse.Namespace) -> int:
                              f"{mesh_share:.3g} of it: its harmonics are not in the samples")
     points = points_per_revolution(most, teeth)
     blocks = monitor_signal(time_s, x, angle, teeth, args.revolutions, points,
-                            settle_s=settle_s, step_settle_s=settle_s)
+                            settle_s=settle_s, step_settle_s=step_settle_s)
     table = np.array([b.values() for b in blocks])
     header = ",".join(FIELDS)
     figure = None

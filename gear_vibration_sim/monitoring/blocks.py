@@ -116,20 +116,28 @@ class BlockMonitor:
         """
         return int(self._angle.size)
 
-    def restart(self, settle_s: float | None = None) -> None:
-        """Forget the samples fed so far that no block has used: the samples fed next do not
-        continue them (an angle not known in between: a speed step or a stop), and the next
-        block starts at the first whole revolution fed with :data:`MARGIN_SAMPLES` samples
-        before it, at or after ``settle_s`` (s; None: the present one), the end of what
-        interrupted them (a speed step's transient). NA4's ensemble starts afresh: its running
-        variance held one operating condition (Zakrajsek 1993: the blocks of a run at one
-        speed and load).
+    def restart(self, settle_s: float | None = None, continuous: bool = False,
+                points: int | None = None) -> None:
+        """Start a new stretch of blocks: the next starts at the first whole revolution fed at
+        or after ``settle_s`` (s; None: the present one), the end of what interrupted them (a
+        step's transient), with :data:`MARGIN_SAMPLES` samples before it, and NA4's ensemble
+        starts afresh (its running variance held one operating condition: Zakrajsek 1993, the
+        blocks of a run at one speed and load). The samples fed so far that no block has used
+        are forgotten: those fed next do not continue them (an angle not known in between),
+        unless ``continuous`` (a live change of the operating conditions: the angle, wrapped or
+        not, counts its revolutions on). ``points``: a new grid of angle points per revolution
+        for the blocks from now on (None: the present one).
         """
+        if points is not None:
+            check_resolution(points, self.teeth)
+            self.points = int(points)
         if settle_s is not None:
             if not math.isfinite(settle_s):
                 raise ParameterError("settle_s", settle_s, "a finite time (s)")
             self.settle_s = float(settle_s)
-        self._time, self._x, self._angle = np.empty(0), np.empty(0), np.empty(0)
+        kept = 1 if continuous else 0     # the last sample: the unwrapping's reference
+        self._time, self._x, self._angle = (a[a.size - kept:] if kept else np.empty(0)
+                                            for a in (self._time, self._x, self._angle))
         self._next = None
         self._variances = []
 

@@ -133,17 +133,18 @@ class SensorStream:
         if changed("sample_rate_hz"):
             self._recent = live_views.RecentSamples(round(cfg["sample_rate_hz"]))
         speed = self.stepper.speed_profile
-        if (changed("sample_rate_hz", "monitor_revolutions", "monitor_settle_time_constants")
-                or (self.monitor is not None
-                    and live_views.monitor_points(cfg, speed) > self.monitor.points)):
-            # a new monitor (and NA4 history) also when the gear may now turn slower than its
-            # grid holds: live_views.monitor_points
+        if changed("sample_rate_hz", "monitor_revolutions", "monitor_settle_time_constants"):
             self.monitor = live_views.driving_gear_monitor(cfg, integrate.CHANNELS,
                                                            self.stepper.system, speed)
         elif self.monitor is not None and changed(*profiles.PROFILE_NAMES):
-            # another operating condition: blocks after its transient, NA4's own ensemble
-            self.monitor.restart(self.stepper.time_s + live_views.monitor_settling_s(
-                cfg, integrate.CHANNELS, self.stepper.system))
+            # another operating condition: blocks after its transient, NA4's own ensemble, on
+            # a finer grid when the gear may now turn slower than the present one holds
+            # (live_views.monitor_points), the revolutions counted on
+            self.monitor.restart(
+                self.stepper.time_s + live_views.monitor_settling_s(cfg, integrate.CHANNELS,
+                                                                    self.stepper.system),
+                continuous=True,
+                points=max(self.monitor.points, live_views.monitor_points(cfg, speed)))
         if changed("channels"):
             self._select(integrate.selected_channels(cfg["channels"]))
         self._faults = faults.describe(faults.Faults.from_config(cfg))
@@ -367,11 +368,11 @@ class SensorStream:
         A new sample rate restarts the spectrum's second; a new sample rate,
         ``monitor_revolutions`` or ``monitor_settle_time_constants`` starts a new block monitor
         (blocks from the next whole revolution after the settling time, counted from the run's
-        start), and so does a speed or speed profile slower than the monitor's grid holds
-        (``live_views.monitor_points``); another change of speed, load or their profiles
-        restarts the monitor's blocks a settling time later with NA4's own ensemble
-        (``BlockMonitor.restart``: one operating condition), and a fault change keeps both
-        (NA4 trends the fault's growth).
+        start); a change of speed, load or their profiles restarts the monitor's blocks a
+        settling time later with NA4's own ensemble (``BlockMonitor.restart``: one operating
+        condition), the revolutions counted on, on a finer grid when the gear may now turn
+        slower than the present one holds (``live_views.monitor_points``); a fault change
+        keeps both (NA4 trends the fault's growth).
         """
         old = dict(self.cfg)
         self.stepper.apply(prepared)
