@@ -10,7 +10,8 @@ MCAP recording, every live parameter change at the simulated time it applied
 ``integrate.Stepper`` applies them: a change of ``speed_rpm``, ``load_torque_nm`` or a
 profile parameter restarts both profiles at its time (``profiles.Profile.starting_at``), so
 the quantities may jump there; between changes a ``steps`` profile jumps at its knots, and a
-``ramp`` or ``file`` segment faster than the system settles acts as a step.
+``ramp`` or ``file`` segment that would cross the profile's range faster than the system
+settles acts as a step.
 """
 
 from __future__ import annotations
@@ -25,18 +26,24 @@ from gear_vibration_sim.profiles import PROFILE_NAMES, Profile, load_profile, sp
 def profile_steps(profile: Profile, t0_s: float, t1_s: float, within_s: float = 0.0
                   ) -> list[float]:
     """Times (s) in (``t0_s``, ``t1_s``) at which ``profile`` steps: the knots of a ``steps``
-    profile where its value changes, and both ends of a ``ramp`` or ``file`` segment that
-    changes the value in less than ``within_s`` (s: a change faster than the system settles
-    excites it as a step does). A sine is no step.
+    profile where its value changes, and both ends of a ``ramp`` or ``file`` segment fast
+    enough to cross the profile's whole range within ``within_s`` (s: a change faster than
+    the system settles excites it as a step does; a file sampled finely along a slow curve
+    has short segments, each changing little). A sine is no step.
     """
     if profile.kind in ("constant", "sine"):
         return []
     times = [profile.start_s + t for t in profile.times]
+    span = max(profile.values) - min(profile.values)
     steps = []
     for (a, b), (before, after) in zip(itertools.pairwise(times),
                                        itertools.pairwise(profile.values), strict=True):
-        if after != before:
-            steps += [b] if profile.kind == "steps" else [a, b] if b - a < within_s else []
+        if after == before:
+            continue
+        if profile.kind == "steps":
+            steps.append(b)
+        elif abs(after - before) * within_s >= span * (b - a):
+            steps += [a, b]
     return sorted({t for t in steps if t0_s < t < t1_s})
 
 

@@ -81,7 +81,7 @@ def _monitor(run: Run, channel: str, source: str, jitter_s: float,
     ``source`` (a tachometer channel of pulse jitter ``jitter_s``, or the true angle;
     ``cli.monitor.gear_angle``), the first at the first whole revolution from ``settle_s`` (s).
     """
-    angle, _ = gear_angle(run, source, jitter_s)
+    angle, _, _ = gear_angle(run, source, jitter_s)
     points = points_per_revolution(samples_per_revolution(angle))
     return monitor_signal(run.column("time_s"), run.column(channel), angle, 19,
                           HUNTING_REVOLUTIONS, points, settle_s=settle_s)

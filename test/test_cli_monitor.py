@@ -397,7 +397,9 @@ def test_a_speed_step_is_cut_out_of_the_tachometer_blocks(tmp_path, capsys):
                                    err_msg=name)
 
 
-def test_a_stretch_whose_pulses_before_were_cut_starts_after_the_steps_transient(tmp_path):
+@pytest.mark.parametrize("jitter_s", [0.0, 5e-6])
+def test_a_stretch_whose_pulses_before_were_cut_starts_after_the_steps_transient(tmp_path,
+                                                                               jitter_s):
     """3000 -> 2400 rpm at 0.1 s: the six pulses up to the step are too few to check and
     are dropped, so the first stretch of known angle follows the step; its first block starts
     a settling time after the cut, as any stretch after a step (an outside review: it was
@@ -405,7 +407,8 @@ def test_a_stretch_whose_pulses_before_were_cut_starts_after_the_steps_transient
     from gear_vibration_sim.integrate import simulate
 
     cfg = params.updated(params.defaults(), {"speed_rpm": 3000.0, "speed_profile": "steps",
-                                             "speed_profile_steps": "0.1:2400"})
+                                             "speed_profile_steps": "0.1:2400",
+                                             "tacho_jitter_s": jitter_s, "noise_seed": 1})
     res = simulate(cfg, 0.6)
     run = write(tmp_path / "run.npz", list(res.channels), res.data, cfg)
     out = tmp_path / "out.csv"
@@ -413,8 +416,8 @@ def test_a_stretch_whose_pulses_before_were_cut_starts_after_the_steps_transient
                  "--out", str(out)]) == 0
     a = table(out)
     cut_end_s = 0.1 + 1 / 40                 # the pulse after the step's revolution, 2400 rpm
-    assert a["start_s"][0] >= cut_end_s + SETTLE_S
-    np.testing.assert_allclose(a["shaft_speed_rpm"], 2400.0, rtol=1e-6)
+    assert a["start_s"][0] >= cut_end_s + SETTLE_S - 1e-5
+    np.testing.assert_allclose(a["shaft_speed_rpm"], 2400.0, rtol=1e-4)
 
 
 @pytest.mark.parametrize("angle", ["tachometer", "true angle"])

@@ -328,17 +328,19 @@ def test_known_runs_and_revolution_samples_measure_each_run_apart():
         revolution_samples(np.array([np.nan, 1.0, np.nan]))
 
 
-def test_rotation_runs_cut_two_steps_a_few_revolutions_apart():
-    """Steps 25 -> 24.5 Hz at 1.5 s and back to 25 Hz at 1.7 s (an outside review: their
-    flagged pulses chained, the cut fell between the steps and the run before kept the first
-    step within the three pulses a run's check left unchecked at its end): no run holds a
-    revolution with a step; the runs' ends next to a cut are checked too."""
-    turns = np.arange(1, 100, dtype=float)
-    at_first, at_second = 25.0 * 1.5, 25.0 * 1.5 + 24.5 * 0.2
-    pulses = np.where(turns <= at_first, turns / 25.0,
-                      np.where(turns <= at_second, 1.5 + (turns - at_first) / 24.5,
-                               1.7 + (turns - at_second) / 25.0))
-    for run in rotation_runs(pulses, 1 / FS):
-        inside = pulses[run]
-        for step_s in (1.5, 1.7):
-            assert not inside[0] < step_s < inside[-1]
+def test_rotation_runs_keep_a_smooth_speed_next_to_a_cut():
+    """A sine speed (25 +- 1.67 Hz over 0.5 s) that steps by 4 % at 1.9 s: the step's
+    revolutions are cut, no run holds the step, and the sine on either side is kept (an end
+    check by a one-sided quintic, tried first, overstated the sine twentyfold and cut every
+    pulse of the run, an outside review); the plain sine is kept whole."""
+    fine = np.arange(int(4 * FS)) / FS
+    base = 2 * math.pi * (25.0 * fine + 1.67 * 0.5 / (2 * math.pi)
+                          * (1 - np.cos(2 * math.pi * fine / 0.5)))
+    stepped = base + np.where(fine > 1.9, 2 * math.pi * 0.04 * 25.0 * (fine - 1.9), 0.0)
+    for angle, runs_left, kept in ((base, 1, 98), (stepped, 2, 98)):
+        pulses = np.interp(2 * math.pi * np.arange(1, 1 + int(angle[-1] / (2 * math.pi))),
+                           angle, fine)
+        runs = rotation_runs(pulses, 1 / FS)
+        assert len(runs) == runs_left and sum(r.stop - r.start for r in runs) >= kept
+        for run in runs if runs_left == 2 else []:
+            assert not pulses[run][0] < 1.9 < pulses[run][-1]

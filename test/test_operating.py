@@ -101,9 +101,10 @@ def test_a_recordings_live_changes_are_read_on_the_waveforms_clock(tmp_path):
 
 
 def test_a_ramp_or_file_segment_faster_than_the_settling_is_a_step(tmp_path):
-    """A load file going 100 -> 300 N·m over 1 ms at 1 s changes faster than the system
-    settles (59 ms at the defaults): both ends of that segment are steps; the slow segments
-    (300 -> 200 N·m over 1 s) and a 20 s ramp are not, nor anything with within_s = 0."""
+    """A load file going 100 -> 300 N·m over 1 ms at 1 s would cross its range faster than the
+    system settles (59 ms at the defaults): both ends of that segment are steps; the slow
+    segment (300 -> 200 N·m over 1 s) and a 20 s ramp are not, nor anything with within_s = 0;
+    a 10 ms ramp is."""
     path = tmp_path / "load.csv"
     path.write_text("time_s,load_torque_nm\n0,100\n1,100\n1.001,300\n2,300\n3,200\n")
     cfg = params.updated(params.defaults(), {"load_profile": "file",
@@ -114,3 +115,12 @@ def test_a_ramp_or_file_segment_faster_than_the_settling_is_a_step(tmp_path):
     assert condition_steps(ramp, [], 0.0, 30.0, within_s=0.059) == []
     quick = params.updated(ramp, {"speed_profile_duration_s": 0.01})
     assert condition_steps(quick, [], 0.0, 30.0, within_s=0.059) == pytest.approx([0.01])
+    # a file sampled every 10 ms along a slow sine (200 +- 20 N·m over 2 s): its short
+    # segments each change little, no step (an outside review: 499 of them were)
+    times = np.arange(0.0, 10.0, 0.01)
+    slow = tmp_path / "slow.csv"
+    slow.write_text("time_s,load_torque_nm\n" + "".join(
+        f"{t:.2f},{200 + 20 * np.sin(np.pi * t):.6f}\n" for t in times))
+    sine = params.updated(params.defaults(), {"load_profile": "file",
+                                              "load_profile_file": str(slow)})
+    assert condition_steps(sine, [], 0.0, 10.0, within_s=0.059) == []

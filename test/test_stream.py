@@ -385,6 +385,29 @@ def test_a_live_load_change_restarts_the_blocks_after_its_transient_and_a_fault_
 
 
 @needs_angle
+def test_the_node_restarts_its_blocks_at_a_step_of_its_load_profile():
+    """A ``steps`` load profile (100 -> 300 N·m at 0.6 s) of a cracked gear: no block spans the
+    step, the first after it starts a settling time later, and NA4 (its own ensemble) reads
+    the steady gear's within 2 % (an outside review: the block over the step read 421 and
+    every later one 0.03-0.09)."""
+    from gear_vibration_sim.monitoring import FIELDS
+    from gear_vibration_sim.ros import live_views
+
+    cfg = params.updated(CFG, {"monitor_revolutions": 2, "crack_depth_m": 1e-3,
+                               "load_profile": "steps", "load_profile_steps": "0.6:300"})
+    stream = SensorStream(cfg)
+    blocks = [dict(zip(FIELDS, m.message.data, strict=True))
+              for m in _topic(_run(stream, 60), "condition_indicators")]
+    settle_s = live_views.monitor_settling_s(cfg, integrate.CHANNELS, stream.stepper.system)
+    before = [b for b in blocks if b["end_s"] <= 0.6]
+    after = [b for b in blocks if b["start_s"] > 0.6]
+    assert len(before) + len(after) == len(blocks) and len(before) >= 5 and len(after) >= 5
+    assert after[0]["start_s"] >= 0.6 + settle_s
+    steady = np.mean([b["na4"] for b in before])
+    np.testing.assert_allclose([b["na4"] for b in after], steady, rtol=0.02)
+
+
+@needs_angle
 def test_a_live_drop_below_the_grid_refines_it_after_the_transient():
     """A live drop to 600 rpm, slower than the 1024 points hold: the next block is on 4096
     points, starts a settling time after the change and counts the revolutions on."""

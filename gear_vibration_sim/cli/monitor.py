@@ -180,10 +180,11 @@ def signal_channel(channels: list[str], requested: str | None) -> str:
 
 
 def gear_angle(run: Run, source: str, jitter_s: float
-               ) -> tuple[np.ndarray, list[tuple[float, float]]]:
+               ) -> tuple[np.ndarray, list[tuple[float, float]], bool]:
     """The gear's shaft angle per sample (rad; NaN where it is not known: before the first and
-    after the last tachometer pulse, and in the revolutions of a speed step or a stop), and
-    the stretches (s, from, to) between the first and the last pulse where it is not: the
+    after the last tachometer pulse, and in the revolutions of a speed step or a stop), the
+    stretches (s, from, to) between the first and the last pulse where it is not, and whether
+    the first stretch of known angle follows such a cut (its pulses before dropped): the
     angle channel, or the tachometer's pulses freed of their jitter ``jitter_s`` (s, the run's
     ``tacho_jitter_s``; ``monitoring.angle.smooth_pulse_times``) in each run of smooth rotation
     (``monitoring.angle.rotation_runs``), pulse i at 2π·i. The sensor chain's pulse edges ramp
@@ -202,7 +203,7 @@ def gear_angle(run: Run, source: str, jitter_s: float
     from gear_vibration_sim.sensor import TACHO_DELAY_SAMPLES
 
     if source.endswith("_angle_rad"):
-        return run.column(source), []
+        return run.column(source), [], False
     time_s, tacho = run.column("time_s"), run.column(source)
     pulses = pulse_times(time_s, tacho)
     interval_s = float(np.median(np.diff(time_s))) if time_s.size > 1 else 0.0
@@ -239,7 +240,7 @@ def gear_angle(run: Run, source: str, jitter_s: float
     lost = [(float(lost_from), float(lost_to)) for (_, lost_from), (lost_to, _)
             in zip(ends, [*ends[1:], (pulses[-1], pulses[-1])], strict=True)
             if lost_to > lost_from]
-    return angle, lost
+    return angle, lost, runs[0].start > 0
 
 
 def cut_at_condition_steps(run: Run, cfg: dict[str, Any], angle: np.ndarray, topic: str,
@@ -304,7 +305,7 @@ def run(args: argparse.Namespace) -> int:
     cfg = run_config(recording, args)
     pair = GearPair.from_config(cfg)
     teeth = pair.teeth_1 if args.gear == "driving" else pair.teeth_2
-    angle, lost = gear_angle(recording, source, cfg["tacho_jitter_s"])
+    angle, lost, after_cut = gear_angle(recording, source, cfg["tacho_jitter_s"])
     for lost_from, lost_to in lost:
         print(f"gear-vibration-sim monitor: note: {source} shows no smooth rotation from "
               f"{lost_from:.6f} s to {lost_to:.6f} s (a speed step, a stop, or too fast a "
@@ -315,8 +316,7 @@ def run(args: argparse.Namespace) -> int:
     time_s, x = recording.column("time_s"), recording.column(channel)
     settle_s = settling_time_s(cfg, housing=channel == VIBRATION_CHANNELS[0])
     step_settle_s = settle_s
-    if lost and lost[0][1] <= float(np.nanmin(np.where(np.isfinite(angle), time_s, np.nan))):
-        # the pulses before the first stretch were cut: it starts after a step's transient
+    if after_cut:        # the pulses before the first stretch were cut: a step's transient
         settle_s = max(settle_s, lost[0][1] + step_settle_s)
     whole = block_revolutions(time_s, angle, settle_s, step_settle_s)
     if whole < args.revolutions:

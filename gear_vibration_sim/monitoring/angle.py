@@ -157,77 +157,81 @@ def rotation_runs(pulses_s: np.ndarray, interval_s: float, resolution_s: float =
 
     :func:`angle_from_pulses` interpolates a cubic spline through the pulses, whose error
     falls with the speed's smoothness over a revolution. Pulse i's *defect* is its time's
-    distance from where the quintic of angle against time through six other pulses of its
-    run reaches 2π·i (the Lagrange quintic's angle error there over the speed): i ± 1, i ± 2,
-    i ± 3 inside a run; at a run's end next to a cut, the six nearest on its side. It is 0 for
-    any angle quintic in time, so at any constant speed or acceleration; f⁽⁶⁾h⁶/20 for a smooth
-    angle f at a revolution time h with the symmetric six (for a sine speed of angular
-    frequency Ω, 0.3 Ω²h² times the cubic's defect through i ± 1, i ± 2: 0.05 at the default
-    sine profile, where the cubic spline is exact to 0.2 samples), whereas a speed step (a
-    ``steps`` profile, a drive that trips) or an acceleration that changes within a slow
-    revolution stays about as large as the spline's error there (1.6 samples for a 2 % step,
-    where the spline is 3.6 samples off). Pulses whose defect exceeds
-    :data:`STEP_TOLERANCE_SAMPLES` sample intervals (``interval_s``) plus the bound of their
-    own timing error are flagged: timed to within ``resolution_s`` (s), half the sum of the
-    defect's sensitivities to each pulse (1 and the quintic's weights: 1.6 for the symmetric
-    six at constant speed); Gaussian jitter ``jitter_s`` (s), 5 standard deviations of its
-    defect (√(1 + Σ weight²) jitter: 1.52). A step inside one revolution flags pulses whose
-    checks all span it; the flagged pulses are taken in order, each narrowing the revolutions
-    the ones before it all span, and those are cut when the next one spans none of them (the
-    revolution of the step, or a few around it when fewer pulses are flagged). Each run left
-    is checked again on its own pulses, its end pulses next to a cut too (two steps a few
-    revolutions apart can leave a step within three pulses of a cut), until none is flagged;
-    a run left too short to check (at most six pulses) is dropped. The first and last three
-    pulses of the whole train are not checked. Returns the slices of ``pulses_s`` left, each
-    of at least 2 pulses, in time order.
+    distance from where the quintic of angle against time through pulses i ± 1, i ± 2, i ± 3
+    reaches 2π·i (the Lagrange quintic's angle error there over the speed): 0 for any angle
+    quintic in time, so at any constant speed or acceleration; f⁽⁶⁾h⁶/20 for a smooth angle f
+    at a revolution time h (for a sine speed of angular frequency Ω, 0.3 Ω²h² times the
+    cubic's defect through i ± 1, i ± 2: 0.05 at the default sine profile, where the cubic
+    spline is exact to 0.2 samples), whereas a speed step (a ``steps`` profile, a drive that
+    trips) or an acceleration that changes within a slow revolution stays about as large as
+    the spline's error there (1.6 samples for a 2 % step, where the spline is 3.6 samples
+    off). Pulses whose defect exceeds :data:`STEP_TOLERANCE_SAMPLES` sample intervals
+    (``interval_s``) plus the bound of their own timing error are flagged: timed to within
+    ``resolution_s`` (s), half the sum of the defect's sensitivities to each pulse (1 and the
+    quintic's weights: 1.6 at constant speed); Gaussian jitter ``jitter_s`` (s), 5 standard
+    deviations of its defect (√(1 + Σ weight²) jitter: 1.52). A step inside one revolution
+    flags pulses whose quintics all span it; the flagged pulses are taken in order, each
+    narrowing the revolutions the ones before it all span, and those are cut when the next
+    one spans none of them (the revolution of the step, or a few around it when fewer pulses
+    are flagged). Each run left is checked again on its own pulses until none is flagged; one
+    too short to check (at most six pulses) is dropped. The first and last three pulses of a
+    run are not checked (a quintic from one side overstates smooth motion twentyfold), so two
+    steps a few revolutions apart can leave one within three pulses of a cut (the runs of a
+    recording whose configuration holds them are cut there again, ``operating``). Returns the
+    slices of ``pulses_s`` left, each of at least 2 pulses, in time order.
     """
     t = np.asarray(pulses_s, dtype=float)
-    return _smooth_runs(t, 0, t.size, (interval_s, resolution_s, jitter_s), False, False)
+    runs: list[slice] = []
+    pending = [(0, t.size, False)]           # (start, stop, left by a cut), time order
+    while pending:
+        start, stop, left_by_a_cut = pending.pop(0)
+        if stop - start < _WINDOW:
+            if not left_by_a_cut and stop - start >= 2:
+                runs.append(slice(start, stop))
+            continue
+        cuts = _cuts(t, start, stop, (interval_s, resolution_s, jitter_s))
+        if not cuts:
+            runs.append(slice(start, stop))
+            continue
+        pieces, first = [], start
+        for lo, hi in cuts:
+            if lo > first:                   # pulses first..lo, then revolution lo is cut
+                pieces.append((first, lo + 1, True))
+            first = hi + 1
+        if stop - 1 > first:
+            pieces.append((first, stop, True))
+        pending = pieces + pending
+    return runs
 
 
-def _smooth_runs(t: np.ndarray, start: int, stop: int, timing: tuple[float, float, float],
-                 cut_before: bool, cut_after: bool) -> list[slice]:
-    """:func:`rotation_runs` of the pulses ``t[start:stop]`` (``timing``: its sample interval,
-    resolution and jitter, s); ``cut_before``/``cut_after``: a cut lies next to the run's first
-    / last pulse, so its end pulses there are checked and a run too short to check is dropped.
+def _cuts(t: np.ndarray, start: int, stop: int, timing: tuple[float, float, float]
+          ) -> list[tuple[int, int]]:
+    """The revolutions (lo, hi: pulse lo to hi + 1) :func:`rotation_runs` cuts in the pulses
+    ``t[start:stop]`` (``timing``: their sample interval, resolution and jitter, s).
     """
-    n = stop - start
-    if n < _WINDOW:
-        return [] if cut_before or cut_after or n < 2 else [slice(start, stop)]
     reach = _WINDOW // 2
-    i = np.arange(start if cut_before else start + reach, stop if cut_after else stop - reach)
-    window = np.clip(i - reach, start, stop - _WINDOW)           # first pulse of each check
-    others = window[:, None] + np.arange(_WINDOW)
-    nodes = others[others != i[:, None]].reshape(i.size, _WINDOW - 1)
+    i = np.arange(start + reach, stop - reach)
+    nodes = i[:, None] + np.array([o for o in range(-reach, reach + 1) if o])
     x = t[nodes]
     weights = np.ones_like(x)                  # Lagrange basis of each node at t_i
     for j in range(_WINDOW - 1):
         for m in range(_WINDOW - 1):
             if m != j:
                 weights[:, j] *= (t[i] - x[:, m]) / (x[:, j] - x[:, m])
-    revolution_s = (t[window + _WINDOW - 1] - t[window]) / (_WINDOW - 1)
+    revolution_s = (t[i + reach] - t[i - reach]) / (_WINDOW - 1)
     defect_s = revolution_s * np.sum(weights * (nodes - i[:, None]), axis=1)
     interval_s, resolution_s, jitter_s = timing
     tolerance_s = (STEP_TOLERANCE_SAMPLES * interval_s
                    + 0.5 * (1 + np.sum(np.abs(weights), axis=1)) * resolution_s
                    + 5 * np.sqrt(1 + np.sum(weights ** 2, axis=1)) * jitter_s)
-    cuts: list[tuple[int, int]] = []           # revolutions lo..hi (pulse k to k + 1)
-    for w in window[np.abs(defect_s) > tolerance_s]:
-        lo, hi = int(w), int(w) + _WINDOW - 2  # the revolutions its check spans
+    cuts: list[tuple[int, int]] = []
+    for k in i[np.abs(defect_s) > tolerance_s]:
+        lo, hi = int(k) - reach, int(k) + reach - 1      # the revolutions its quintic spans
         if cuts and max(lo, cuts[-1][0]) <= min(hi, cuts[-1][1]):
             cuts[-1] = (max(lo, cuts[-1][0]), min(hi, cuts[-1][1]))
         else:
             cuts.append((lo, hi))
-    if not cuts:
-        return [slice(start, stop)]
-    runs, first, before = [], start, cut_before
-    for lo, hi in cuts:
-        if lo > first:                         # pulses first..lo, then revolution lo is cut
-            runs += _smooth_runs(t, first, lo + 1, timing, before, True)
-        first, before = hi + 1, True
-    if stop - 1 > first:
-        runs += _smooth_runs(t, first, stop, timing, True, cut_after)
-    return runs
+    return cuts
 
 
 def constant_speed_pulse_times(pulses_s: np.ndarray, resolution_s: float,

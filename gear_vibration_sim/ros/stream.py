@@ -57,7 +57,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from gear_vibration_sim import faults, integrate, profiles
+from gear_vibration_sim import faults, integrate, operating, profiles
 from gear_vibration_sim.errors import NumericalError
 from gear_vibration_sim.monitoring import FIELDS, Block, BlockMonitor
 from gear_vibration_sim.params import NODE_NAME
@@ -133,6 +133,8 @@ class SensorStream:
         if changed("sample_rate_hz"):
             self._recent = live_views.RecentSamples(round(cfg["sample_rate_hz"]))
         speed = self.stepper.speed_profile
+        self._settle_s = live_views.monitor_settling_s(cfg, integrate.CHANNELS,
+                                                       self.stepper.system)
         if changed("sample_rate_hz", "monitor_revolutions", "monitor_settle_time_constants"):
             self.monitor = live_views.driving_gear_monitor(cfg, integrate.CHANNELS,
                                                            self.stepper.system, speed)
@@ -141,9 +143,7 @@ class SensorStream:
             # a finer grid when the gear may now turn slower than the present one holds
             # (live_views.monitor_points), the revolutions counted on
             self.monitor.restart(
-                self.stepper.time_s + live_views.monitor_settling_s(cfg, integrate.CHANNELS,
-                                                                    self.stepper.system),
-                continuous=True,
+                self.stepper.time_s + self._settle_s, continuous=True,
                 points=max(self.monitor.points, live_views.monitor_points(cfg, speed)))
         if changed("channels"):
             self._select(integrate.selected_channels(cfg["channels"]))
@@ -281,12 +281,35 @@ class SensorStream:
         vibration = rows[:, CHANNEL[VIEW[0]]]
         self._recent.push(vibration)
         if self.monitor is not None:
-            for block in self.monitor.feed(rows[:, CHANNEL["time_s"]], vibration,
-                                           rows[:, CHANNEL[live_views.MONITOR_ANGLE]]):
+            for block in self._monitor_rows(rows, vibration):
                 out.extend(self._indicators(block, t_ns))
         if self._sends_clock:
             out.append(Outgoing("/clock", messages.clock(t_ns), t_ns))
         return out
+
+    def _monitor_rows(self, rows: np.ndarray, vibration: np.ndarray) -> list[Block]:
+        """Feed a tick's rows to the monitor, restarting its stretch (``BlockMonitor.restart``:
+        a settling time later, NA4's own ensemble) at each step the running speed and load
+        profiles take within them (``operating.profile_steps``: a ``steps`` knot, a segment
+        faster than the settling), as at a live change of them.
+        """
+        assert self.monitor is not None
+        time_s = rows[:, CHANNEL["time_s"]]
+        angle = rows[:, CHANNEL[live_views.MONITOR_ANGLE]]
+        settle_s = self._settle_s
+        interval_s = 1.0 / self.sample_rate_hz
+        t0, t1 = float(time_s[0]) - interval_s, float(time_s[-1])
+        steps = sorted({t for p in (self.stepper.speed_profile, self.stepper.load_profile)
+                        for t in operating.profile_steps(p, t0, t1 + 0.5 * interval_s,
+                                                         settle_s)})
+        blocks, start = [], 0
+        for step_s in steps:                  # the first sample at or after the step
+            cut = int(np.searchsorted(time_s, step_s - 0.5 * interval_s))
+            blocks += self.monitor.feed(time_s[start:cut], vibration[start:cut],
+                                        angle[start:cut])
+            self.monitor.restart(step_s + settle_s, continuous=True)
+            start = cut
+        return blocks + self.monitor.feed(time_s[start:], vibration[start:], angle[start:])
 
     def _indicators(self, block: Block, t_ns: int) -> list[Outgoing]:
         """``condition_indicators`` and its ``/diagnostics`` status for one block."""
