@@ -10,15 +10,16 @@ MCAP recording, every live parameter change at the simulated time it applied
 ``integrate.Stepper`` applies them: a change of ``speed_rpm``, ``load_torque_nm`` or a
 profile parameter restarts both profiles at its time (``profiles.Profile.starting_at``), so
 the quantities may jump there; between changes a ``steps`` profile jumps at its knots, and a
-``ramp`` or ``file`` segment that would cross the profile's range faster than the system
-settles acts as a step.
+``ramp`` or ``file`` segment that changes the value faster than the system settles acts as a
+step.
 """
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Mapping, Sequence
 from typing import Any
+
+import numpy as np
 
 from gear_vibration_sim.profiles import PROFILE_NAMES, Profile, load_profile, speed_profile
 
@@ -27,24 +28,26 @@ def profile_steps(profile: Profile, t0_s: float, t1_s: float, within_s: float = 
                   ) -> list[float]:
     """Times (s) in (``t0_s``, ``t1_s``) at which ``profile`` steps: the knots of a ``steps``
     profile where its value changes, and both ends of a ``ramp`` or ``file`` segment fast
-    enough to cross the profile's whole range within ``within_s`` (s: a change faster than
-    the system settles excites it as a step does; a file sampled finely along a slow curve
-    has short segments, each changing little). A sine is no step.
+    enough that its change, spread over ``within_s`` (s), matches what the profile moves in
+    all (its total variation) from ``within_s`` before the segment to ``within_s`` after it:
+    a change faster than the system settles excites it as a step does, whereas a file sampled
+    finely along a slow curve has short segments that each change little of what their
+    neighbours move. A sine is no step. Array work, no loop over the knots.
     """
     if profile.kind in ("constant", "sine"):
         return []
-    times = [profile.start_s + t for t in profile.times]
-    span = max(profile.values) - min(profile.values)
-    steps = []
-    for (a, b), (before, after) in zip(itertools.pairwise(times),
-                                       itertools.pairwise(profile.values), strict=True):
-        if after == before:
-            continue
-        if profile.kind == "steps":
-            steps.append(b)
-        elif abs(after - before) * within_s >= span * (b - a):
-            steps += [a, b]
-    return sorted({t for t in steps if t0_s < t < t1_s})
+    times = profile.start_s + np.asarray(profile.times, dtype=float)
+    change = np.abs(np.diff(np.asarray(profile.values, dtype=float)))
+    a, b = times[:-1], times[1:]
+    if profile.kind == "steps":
+        steps = b[change > 0]
+    else:
+        moved = np.concatenate(([0.0], np.cumsum(change)))
+        first = np.maximum(np.searchsorted(times, a - within_s, "right") - 1, 0)
+        last = np.minimum(np.searchsorted(times, b + within_s), change.size)
+        fast = (change > 0) & (change * within_s >= (moved[last] - moved[first]) * (b - a))
+        steps = np.concatenate((a[fast], b[fast]))
+    return sorted({float(t) for t in steps if t0_s < t < t1_s})
 
 
 def condition_steps(cfg: Mapping[str, Any], changes: Sequence[tuple[float, Mapping[str, Any]]],

@@ -124,3 +124,11 @@ def test_a_ramp_or_file_segment_faster_than_the_settling_is_a_step(tmp_path):
     sine = params.updated(params.defaults(), {"load_profile": "file",
                                               "load_profile_file": str(slow)})
     assert condition_steps(sine, [], 0.0, 10.0, within_s=0.059) == []
+    # a 30 N·m jump over 10 ms is a step whatever the file holds far from it (an outside
+    # review: measured against the whole file's range, a row of 400 N·m a minute later hid it)
+    for tail in ("", "60,400\n"):
+        jump = tmp_path / f"jump{len(tail)}.csv"
+        jump.write_text("time_s,load_torque_nm\n0,100\n1,100\n1.01,130\n3,130\n" + tail)
+        cfg = params.updated(params.defaults(), {"load_profile": "file",
+                                                 "load_profile_file": str(jump)})
+        assert condition_steps(cfg, [], 0.0, 3.0, within_s=0.059) == pytest.approx([1.0, 1.01])

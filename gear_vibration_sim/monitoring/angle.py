@@ -173,44 +173,29 @@ def rotation_runs(pulses_s: np.ndarray, interval_s: float, resolution_s: float =
     flags pulses whose quintics all span it; the flagged pulses are taken in order, each
     narrowing the revolutions the ones before it all span, and those are cut when the next
     one spans none of them (the revolution of the step, or a few around it when fewer pulses
-    are flagged). Each run left is checked again on its own pulses until none is flagged; one
-    too short to check (at most six pulses) is dropped. The first and last three pulses of a
-    run are not checked (a quintic from one side overstates smooth motion twentyfold), so two
-    steps a few revolutions apart can leave one within three pulses of a cut (the runs of a
-    recording whose configuration holds them are cut there again, ``operating``). Returns the
-    slices of ``pulses_s`` left, each of at least 2 pulses, in time order.
+    are flagged). A run's first and last three pulses are not checked (a quintic from one
+    side overstates smooth motion twentyfold), so a run of at most six pulses left between
+    cuts, none of its pulses checked, is dropped, and two steps a few revolutions apart can
+    leave one within three pulses of a cut (the runs of a recording whose configuration
+    holds them are cut there again, ``operating``). Returns the slices of ``pulses_s`` left,
+    each of at least 2 pulses, in time order.
     """
     t = np.asarray(pulses_s, dtype=float)
-    runs: list[slice] = []
-    pending = [(0, t.size, False)]           # (start, stop, left by a cut), time order
-    while pending:
-        start, stop, left_by_a_cut = pending.pop(0)
-        if stop - start < _WINDOW:
-            if not left_by_a_cut and stop - start >= 2:
-                runs.append(slice(start, stop))
-            continue
-        cuts = _cuts(t, start, stop, (interval_s, resolution_s, jitter_s))
-        if not cuts:
-            runs.append(slice(start, stop))
-            continue
-        pieces, first = [], start
-        for lo, hi in cuts:
-            if lo > first:                   # pulses first..lo, then revolution lo is cut
-                pieces.append((first, lo + 1, True))
-            first = hi + 1
-        if stop - 1 > first:
-            pieces.append((first, stop, True))
-        pending = pieces + pending
-    return runs
+    cuts = _cuts(t, (interval_s, resolution_s, jitter_s))
+    runs, first = [], 0
+    for lo, hi in cuts:                  # pulses first .. lo, then revolutions lo .. hi cut
+        runs.append(slice(first, lo + 1))
+        first = hi + 1
+    runs.append(slice(first, t.size))
+    return [r for r in runs if r.stop - r.start >= (_WINDOW if cuts else 2)]
 
 
-def _cuts(t: np.ndarray, start: int, stop: int, timing: tuple[float, float, float]
-          ) -> list[tuple[int, int]]:
-    """The revolutions (lo, hi: pulse lo to hi + 1) :func:`rotation_runs` cuts in the pulses
-    ``t[start:stop]`` (``timing``: their sample interval, resolution and jitter, s).
+def _cuts(t: np.ndarray, timing: tuple[float, float, float]) -> list[tuple[int, int]]:
+    """The revolutions (lo, hi: pulse lo to hi + 1, in time order, apart) :func:`rotation_runs`
+    cuts in the pulses ``t`` (``timing``: their sample interval, resolution and jitter, s).
     """
     reach = _WINDOW // 2
-    i = np.arange(start + reach, stop - reach)
+    i = np.arange(reach, t.size - reach)
     nodes = i[:, None] + np.array([o for o in range(-reach, reach + 1) if o])
     x = t[nodes]
     weights = np.ones_like(x)                  # Lagrange basis of each node at t_i

@@ -135,6 +135,11 @@ class SensorStream:
         speed = self.stepper.speed_profile
         self._settle_s = live_views.monitor_settling_s(cfg, integrate.CHANNELS,
                                                        self.stepper.system)
+        now_s = self.stepper.time_s - 1.0 / self.sample_rate_hz
+        self._steps_s = np.array(sorted(
+            {t for p in (speed, self.stepper.load_profile)
+             for t in operating.profile_steps(p, now_s, math.inf, self._settle_s)}))
+        """The steps of the running profiles from now on (s), where the monitor restarts."""
         if changed("sample_rate_hz", "monitor_revolutions", "monitor_settle_time_constants"):
             self.monitor = live_views.driving_gear_monitor(cfg, integrate.CHANNELS,
                                                            self.stepper.system, speed)
@@ -291,23 +296,22 @@ class SensorStream:
         """Feed a tick's rows to the monitor, restarting its stretch (``BlockMonitor.restart``:
         a settling time later, NA4's own ensemble) at each step the running speed and load
         profiles take within them (``operating.profile_steps``: a ``steps`` knot, a segment
-        faster than the settling), as at a live change of them.
+        faster than the settling), as at a live change of them: from the first sample at or
+        after the step (``monitor``'s rule), each step in the tick that holds that sample.
         """
         assert self.monitor is not None
         time_s = rows[:, CHANNEL["time_s"]]
         angle = rows[:, CHANNEL[live_views.MONITOR_ANGLE]]
-        settle_s = self._settle_s
         interval_s = 1.0 / self.sample_rate_hz
-        t0, t1 = float(time_s[0]) - interval_s, float(time_s[-1])
-        steps = sorted({t for p in (self.stepper.speed_profile, self.stepper.load_profile)
-                        for t in operating.profile_steps(p, t0, t1 + 0.5 * interval_s,
-                                                         settle_s)})
+        round_off = 1e-9 * interval_s
+        lo, hi = np.searchsorted(self._steps_s, [time_s[0] - interval_s + round_off,
+                                                 time_s[-1] + round_off], "right")
         blocks, start = [], 0
-        for step_s in steps:                  # the first sample at or after the step
-            cut = int(np.searchsorted(time_s, step_s - 0.5 * interval_s))
+        for step_s in self._steps_s[lo:hi]:
+            cut = int(np.searchsorted(time_s, step_s - round_off))
             blocks += self.monitor.feed(time_s[start:cut], vibration[start:cut],
                                         angle[start:cut])
-            self.monitor.restart(step_s + settle_s, continuous=True)
+            self.monitor.restart(float(step_s) + self._settle_s, continuous=True)
             start = cut
         return blocks + self.monitor.feed(time_s[start:], vibration[start:], angle[start:])
 
