@@ -23,16 +23,26 @@ import numpy as np
 
 from gear_vibration_sim.profiles import PROFILE_NAMES, Profile, load_profile, speed_profile
 
+STEP_SHARE = 0.01
+"""Smallest change of a ``ramp`` or ``file`` segment, as a share of the profile's largest
+value, that :func:`profile_steps` takes for a step: a noisy file's wiggles (0.2 N·m on
+100 N·m) can be fast and, by chance, one-way over a settling time; the load steps whose
+transient spoiled NA4's ensemble were tens of percent."""
+
 
 def profile_steps(profile: Profile, t0_s: float, t1_s: float, within_s: float = 0.0
                   ) -> list[float]:
     """Times (s) in (``t0_s``, ``t1_s``) at which ``profile`` steps: the knots of a ``steps``
     profile where its value changes, and both ends of a ``ramp`` or ``file`` segment fast
     enough that its change, spread over ``within_s`` (s), matches what the profile moves in
-    all (its total variation) from ``within_s`` before the segment to ``within_s`` after it:
-    a change faster than the system settles excites it as a step does, whereas a file sampled
-    finely along a slow curve has short segments that each change little of what their
-    neighbours move. A sine is no step. Array work, no loop over the knots.
+    all (its total variation) from ``within_s`` before the segment to ``within_s`` after it,
+    and the profile moves on the whole one way there, mostly by that segment (its net change
+    at least half that variation, and at most twice the segment's; the change at least
+    :data:`STEP_SHARE` of the profile's largest value): a change faster than the
+    system settles excites it as a step does, whereas a
+    file sampled finely along a slow curve has short segments that each change little of
+    what their neighbours move, and a noisy file's wiggles, each as fast, go back and forth.
+    A sine is no step. Array work, no loop over the knots.
     """
     if profile.kind in ("constant", "sine"):
         return []
@@ -45,7 +55,11 @@ def profile_steps(profile: Profile, t0_s: float, t1_s: float, within_s: float = 
         moved = np.concatenate(([0.0], np.cumsum(change)))
         first = np.maximum(np.searchsorted(times, a - within_s, "right") - 1, 0)
         last = np.minimum(np.searchsorted(times, b + within_s), change.size)
-        fast = (change > 0) & (change * within_s >= (moved[last] - moved[first]) * (b - a))
+        variation = moved[last] - moved[first]
+        net = np.abs(profile.value(b + within_s) - profile.value(a - within_s))
+        fast = ((change >= STEP_SHARE * float(np.max(np.abs(profile.values))))
+                & (change * within_s >= variation * (b - a))
+                & (2 * net >= variation) & (2 * change >= net))
         steps = np.concatenate((a[fast], b[fast]))
     return sorted({float(t) for t in steps if t0_s < t < t1_s})
 

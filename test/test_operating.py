@@ -132,3 +132,22 @@ def test_a_ramp_or_file_segment_faster_than_the_settling_is_a_step(tmp_path):
         cfg = params.updated(params.defaults(), {"load_profile": "file",
                                                  "load_profile_file": str(jump)})
         assert condition_steps(cfg, [], 0.0, 3.0, within_s=0.059) == pytest.approx([1.0, 1.01])
+
+
+def test_a_noisy_load_file_has_no_steps_but_its_jump_is_one(tmp_path):
+    """A 100 +- 20 N·m sine over 10 s with 0.2 N·m of noise, sampled every 1 or 10 ms: its
+    wiggles are fast but go back and forth, no step (an outside review: 11132 and 812 were);
+    a 30 N·m jump over one segment of it is a step."""
+    rng = np.random.default_rng(0)
+    for dt in (0.001, 0.01):
+        times = np.arange(0.0, 60.0, dt)
+        values = 100 + 20 * np.sin(2 * np.pi * times / 10) + rng.normal(0.0, 0.2, times.size)
+        for jump in (0.0, 30.0):
+            noisy = tmp_path / f"noisy{dt}{jump}.csv"
+            shifted = values + np.where(times >= 30.0, jump, 0.0)
+            noisy.write_text("time_s,load_torque_nm\n" + "".join(
+                f"{t:.3f},{v:.6f}\n" for t, v in zip(times, shifted, strict=True)))
+            cfg = params.updated(params.defaults(), {"load_profile": "file",
+                                                     "load_profile_file": str(noisy)})
+            got = condition_steps(cfg, [], 0.0, 60.0, within_s=0.059)
+            assert got == ([] if jump == 0 else pytest.approx([30.0 - dt, 30.0]))

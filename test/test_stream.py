@@ -408,6 +408,42 @@ def test_the_node_restarts_its_blocks_at_a_step_of_its_load_profile():
 
 
 @needs_angle
+def test_each_profile_step_restarts_the_monitor_once_whatever_the_ticks():
+    """A step belongs to the tick that holds the first sample at or after it: split across
+    ticks of any size, at a late time where a tick's own bounds differ by an ulp (an outside
+    review: at 100 kHz after 591 s a step fell between two ticks and was lost), each step
+    restarts the monitor exactly once, at that sample."""
+    stream = SensorStream(params.updated(CFG, {"monitor_revolutions": 2}))
+    fs = stream.sample_rate_hz
+    first = 59090556 + 10000
+    times = (first + np.arange(20000)) / fs
+    steps = np.array([(first + 9999) / fs + 0.1 - 0.1, times[12345] - 0.3 / fs])
+    restarts, fed = [], []
+
+    class Monitor:
+        def feed(self, t, x, a):
+            fed.append(t.copy())
+            return []
+
+        def restart(self, settle_s, continuous=False, points=None):
+            restarts.append((len(np.concatenate(fed)) if fed else 0, settle_s))
+
+    stream.monitor, stream._steps_s, stream._fed_s = Monitor(), steps, times[0] - 1 / fs
+    rows = np.zeros((times.size, len(integrate.CHANNELS)))
+    rows[:, 0] = times
+    for cuts in ([9999, 10000], [5000, 10000, 12345, 12346, 17000]):
+        restarts.clear()
+        fed.clear()
+        stream._fed_s = times[0] - 1 / fs
+        for part in np.split(np.arange(times.size), cuts):
+            stream._monitor_rows(rows[part], rows[part, 1])
+            stream._fed_s = float(times[part[-1]])
+        at = [int(np.searchsorted(times, s - 1e-6 / fs)) for s in steps]
+        assert [n for n, _ in restarts] == at
+        np.testing.assert_array_equal(np.concatenate(fed), times)
+
+
+@needs_angle
 def test_a_live_drop_below_the_grid_refines_it_after_the_transient():
     """A live drop to 600 rpm, slower than the 1024 points hold: the next block is on 4096
     points, starts a settling time after the change and counts the revolutions on."""

@@ -121,6 +121,7 @@ class SensorStream:
         self._last_diag_wall = (time.monotonic(), 0)
         self._contact_loss_steps = 0.0
         self.monitor: BlockMonitor | None = None   # the condition indicators' (None: off)
+        self._fed_s = -math.inf                      # the time of the last sample emitted
         self._views(self.cfg)
 
     def _views(self, cfg: Mapping[str, Any], old: Mapping[str, Any] | None = None) -> None:
@@ -143,6 +144,8 @@ class SensorStream:
         if changed("sample_rate_hz", "monitor_revolutions", "monitor_settle_time_constants"):
             self.monitor = live_views.driving_gear_monitor(cfg, integrate.CHANNELS,
                                                            self.stepper.system, speed)
+            if self.monitor is not None and old is not None and changed(*profiles.PROFILE_NAMES):
+                self.monitor.restart(self.stepper.time_s + self._settle_s)   # its transient
         elif self.monitor is not None and changed(*profiles.PROFILE_NAMES):
             # another operating condition: blocks after its transient, NA4's own ensemble, on
             # a finer grid when the gear may now turn slower than the present one holds
@@ -288,6 +291,7 @@ class SensorStream:
         if self.monitor is not None:
             for block in self._monitor_rows(rows, vibration):
                 out.extend(self._indicators(block, t_ns))
+        self._fed_s = float(rows[-1, CHANNEL["time_s"]])
         if self._sends_clock:
             out.append(Outgoing("/clock", messages.clock(t_ns), t_ns))
         return out
@@ -302,13 +306,13 @@ class SensorStream:
         assert self.monitor is not None
         time_s = rows[:, CHANNEL["time_s"]]
         angle = rows[:, CHANNEL[live_views.MONITOR_ANGLE]]
-        interval_s = 1.0 / self.sample_rate_hz
-        round_off = 1e-9 * interval_s
-        lo, hi = np.searchsorted(self._steps_s, [time_s[0] - interval_s + round_off,
-                                                 time_s[-1] + round_off], "right")
+        # a step belongs to the tick holding the first sample at or after it (to a millionth
+        # of a sample): the ticks' windows (last tick's last sample, this one's] share ends
+        at_s = self._steps_s - 1e-6 / self.sample_rate_hz
+        lo, hi = np.searchsorted(at_s, [self._fed_s, time_s[-1]], "right")
         blocks, start = [], 0
-        for step_s in self._steps_s[lo:hi]:
-            cut = int(np.searchsorted(time_s, step_s - round_off))
+        for step_s, at in zip(self._steps_s[lo:hi], at_s[lo:hi], strict=True):
+            cut = int(np.searchsorted(time_s, at))
             blocks += self.monitor.feed(time_s[start:cut], vibration[start:cut],
                                         angle[start:cut])
             self.monitor.restart(float(step_s) + self._settle_s, continuous=True)
