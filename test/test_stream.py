@@ -436,7 +436,7 @@ def test_each_profile_step_restarts_the_monitor_once_whatever_the_ticks():
         fed.clear()
         stream._fed_s = times[0] - 1 / fs
         for part in np.split(np.arange(times.size), cuts):
-            stream._monitor_rows(rows[part], rows[part, 1])
+            stream._monitor_rows(stream.monitor, rows[part], rows[part, 1])
             stream._fed_s = float(times[part[-1]])
         at = [int(np.searchsorted(times, s - 1e-6 / fs)) for s in steps]
         assert [n for n, _ in restarts] == at

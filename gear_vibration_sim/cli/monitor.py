@@ -236,10 +236,10 @@ def gear_angle(run: Run, source: str, jitter_s: float
         span = slice(max(0, int(lo)), int(hi))
         angle[span] = (angle_from_pulses(time_s[span], times, extend_samples=margin)
                        + 2 * math.pi * piece.start)
-    ends = [(pulses[0], pulses[0])] + [(pulses[r.start], pulses[r.stop - 1]) for r in runs]
-    lost = [(float(lost_from), float(lost_to)) for (_, lost_from), (lost_to, _)
-            in zip(ends, [*ends[1:], (pulses[-1], pulses[-1])], strict=True)
-            if lost_to > lost_from]
+    # the first pulse, each run's first and last, the last pulse: what lies between a pair
+    bounds = [pulses[0], *(pulses[i] for r in runs for i in (r.start, r.stop - 1)), pulses[-1]]
+    lost = [(float(a), float(b)) for a, b in zip(bounds[::2], bounds[1::2], strict=True)
+            if b > a]
     return angle, lost, runs[0].start > 0
 
 
@@ -311,11 +311,10 @@ def run(args: argparse.Namespace) -> int:
               f"{lost_from:.6f} s to {lost_to:.6f} s (a speed step, a stop, or too fast a "
               "speed change for once-per-revolution pulses): the angle is not known there and "
               "no block spans it", file=sys.stderr)
-    angle = cut_at_condition_steps(recording, cfg, angle, args.topic,
-                                   settling_time_s(cfg, housing=channel == VIBRATION_CHANNELS[0]))
+    step_settle_s = settling_time_s(cfg, housing=channel == VIBRATION_CHANNELS[0])
+    angle = cut_at_condition_steps(recording, cfg, angle, args.topic, step_settle_s)
     time_s, x = recording.column("time_s"), recording.column(channel)
-    settle_s = settling_time_s(cfg, housing=channel == VIBRATION_CHANNELS[0])
-    step_settle_s = settle_s
+    settle_s = step_settle_s
     if after_cut:        # the pulses before the first stretch were cut: a step's transient
         settle_s = max(settle_s, lost[0][1] + step_settle_s)
     whole = block_revolutions(time_s, angle, settle_s, step_settle_s)

@@ -136,7 +136,7 @@ class BlockMonitor:
                 raise ParameterError("settle_s", settle_s, "a finite time (s)")
             self.settle_s = float(settle_s)
         kept = 1 if continuous else 0     # the last sample: the unwrapping's reference
-        self._time, self._x, self._angle = (a[a.size - kept:] if kept else np.empty(0)
+        self._time, self._x, self._angle = (a[a.size - kept:]
                                             for a in (self._time, self._x, self._angle))
         self._next = None
         self._variances = []

@@ -136,11 +136,11 @@ class SensorStream:
         speed = self.stepper.speed_profile
         self._settle_s = live_views.monitor_settling_s(cfg, integrate.CHANNELS,
                                                        self.stepper.system)
+        # the steps of the running profiles from now on (s), where the monitor restarts
         now_s = self.stepper.time_s - 1.0 / self.sample_rate_hz
         self._steps_s = np.array(sorted(
             {t for p in (speed, self.stepper.load_profile)
              for t in operating.profile_steps(p, now_s, math.inf, self._settle_s)}))
-        """The steps of the running profiles from now on (s), where the monitor restarts."""
         if changed("sample_rate_hz", "monitor_revolutions", "monitor_settle_time_constants"):
             self.monitor = live_views.driving_gear_monitor(cfg, integrate.CHANNELS,
                                                            self.stepper.system, speed)
@@ -289,21 +289,21 @@ class SensorStream:
         vibration = rows[:, CHANNEL[VIEW[0]]]
         self._recent.push(vibration)
         if self.monitor is not None:
-            for block in self._monitor_rows(rows, vibration):
+            for block in self._monitor_rows(self.monitor, rows, vibration):
                 out.extend(self._indicators(block, t_ns))
         self._fed_s = float(rows[-1, CHANNEL["time_s"]])
         if self._sends_clock:
             out.append(Outgoing("/clock", messages.clock(t_ns), t_ns))
         return out
 
-    def _monitor_rows(self, rows: np.ndarray, vibration: np.ndarray) -> list[Block]:
-        """Feed a tick's rows to the monitor, restarting its stretch (``BlockMonitor.restart``:
+    def _monitor_rows(self, monitor: BlockMonitor, rows: np.ndarray, vibration: np.ndarray
+                      ) -> list[Block]:
+        """Feed a tick's rows to ``monitor``, restarting its stretch (``BlockMonitor.restart``:
         a settling time later, NA4's own ensemble) at each step the running speed and load
         profiles take within them (``operating.profile_steps``: a ``steps`` knot, a segment
         faster than the settling), as at a live change of them: from the first sample at or
         after the step (``monitor``'s rule), each step in the tick that holds that sample.
         """
-        assert self.monitor is not None
         time_s = rows[:, CHANNEL["time_s"]]
         angle = rows[:, CHANNEL[live_views.MONITOR_ANGLE]]
         # a step belongs to the tick holding the first sample at or after it (to a millionth
@@ -313,11 +313,11 @@ class SensorStream:
         blocks, start = [], 0
         for step_s, at in zip(self._steps_s[lo:hi], at_s[lo:hi], strict=True):
             cut = int(np.searchsorted(time_s, at))
-            blocks += self.monitor.feed(time_s[start:cut], vibration[start:cut],
+            blocks += monitor.feed(time_s[start:cut], vibration[start:cut],
                                         angle[start:cut])
-            self.monitor.restart(float(step_s) + self._settle_s, continuous=True)
+            monitor.restart(float(step_s) + self._settle_s, continuous=True)
             start = cut
-        return blocks + self.monitor.feed(time_s[start:], vibration[start:], angle[start:])
+        return blocks + monitor.feed(time_s[start:], vibration[start:], angle[start:])
 
     def _indicators(self, block: Block, t_ns: int) -> list[Outgoing]:
         """``condition_indicators`` and its ``/diagnostics`` status for one block."""
