@@ -90,7 +90,13 @@ STATE_CHANNELS = ("time_s", "y1_m", "y2_m", "dte_m", "y1_velocity_m_s", "y2_velo
                   "driving_angle_rad", "driven_angle_rad")
 """The channels :func:`advance_kernel` writes (the model's state in SI)."""
 
-CHANNELS = STATE_CHANNELS + SENSOR_CHANNELS
+OPERATING_CHANNELS = ("speed_rpm", "load_torque_nm")
+"""The operating conditions the model applies at each sample: the driving gear's speed (rpm) and
+the driving torque (N·m), each the mean of its running profile over the interval from this
+sample to the next (``Profile.sample_means``, what steps the state on): the ground truth a
+drive's own speed and torque signals give a condition-monitoring pipeline."""
+
+CHANNELS = STATE_CHANNELS + SENSOR_CHANNELS + OPERATING_CHANNELS
 """Waveform channels (docs/architecture.md): SI, DTE = p; ``mesh_force_n`` is the mesh force W
 of the equations (elastic + damper, the damper force c_h ṗ also while the teeth are apart);
 ``friction_force_n`` and ``friction_torque_nm`` (on the driving gear) come from the contact force
@@ -99,7 +105,8 @@ phase); mesh phase in cycles in [0, 1); the shaft angles (rad, [0, 2π), each in
 sense of rotation, 0 where tooth 0 of both gears enters contact: ``mesh.shaft_angles``;
 docs/faults.md). The torsional model reports y1 = y2 = 0. Then the sensor chain's
 :data:`sensor.SENSOR_CHANNELS` (``housing_acceleration_m_s2``, ``tacho_driving``,
-``tacho_driven``; docs/sensor.md), fed by the bearing reaction forces at every RK4 step."""
+``tacho_driven``; docs/sensor.md), fed by the bearing reaction forces at every RK4 step; last
+the :data:`OPERATING_CHANNELS` (``speed_rpm``, ``load_torque_nm``; docs/profiles.md)."""
 
 VIBRATION_CHANNELS = ("housing_acceleration_m_s2", "y1_acceleration_m_s2")
 """Vibration channels in order of preference for condition monitoring (``monitor``'s default
@@ -695,14 +702,11 @@ class Stepper:
         return self._healthy
 
     def _operating(self, n: int) -> tuple[np.ndarray, np.ndarray]:
-        """(Ω, F̄_m) per sample for the next ``n`` samples: the nominal values scaled by the
-        profiles' means over each sample (exactly the nominal ones for constant profiles).
+        """(speed in rpm, load in N·m) per sample for the next ``n`` samples: the profiles'
+        means over each sample (exactly the nominal values for constant profiles).
         """
-        p = self._system.params
         at = (self._time_origin_s, self._sample, n, self._fs)
-        omega = p[I_OMEGA] * (self._speed.sample_means(*at) / self._speed.base)
-        load = self._load.sample_means(*at) - self._load.base
-        return omega, p[I_MEAN_FORCE] + load * self._force_per_nm
+        return self._speed.sample_means(*at), self._load.sample_means(*at)
 
     def advance(self, n_samples: int, out: np.ndarray | None = None) -> np.ndarray:
         """The next ``n_samples`` samples, (n_samples, len(CHANNELS)) in SI.
@@ -730,7 +734,11 @@ class Stepper:
         """
         s = self._system
         n_samples = out.shape[0]
-        omega, mean_force = self._operating(n_samples)
+        speed_rpm, load_nm = self._operating(n_samples)
+        out[:, -2], out[:, -1] = speed_rpm, load_nm      # OPERATING_CHANNELS; the kernel
+        p = s.params                                     # writes the STATE_CHANNELS
+        omega = p[I_OMEGA] * (speed_rpm / self._speed.base)
+        mean_force = p[I_MEAN_FORCE] + (load_nm - self._load.base) * self._force_per_nm
         forces = np.empty((2, n_samples * self._steps))
         return (self._x.copy(), s.params, s.tables, self._breaks,
                 int(self._break_index), self._output_tables, self._scale, float(self._h),
@@ -750,7 +758,7 @@ class Stepper:
                                  f"{self.time_s + out.shape[0] / self._fs:.6g} s")
         first = len(STATE_CHANNELS)
         if self._chain is None:
-            out[:, first:] = np.nan
+            out[:, first:first + len(SENSOR_CHANNELS)] = np.nan
         else:
             self._chain.process_rows(forces, out, first - 2, first)
         self._healthy = True
@@ -877,6 +885,7 @@ def simulate(cfg: Mapping[str, Any], duration_s: float) -> SimulationResult:
     return SimulationResult(data[:, 0].copy(), data, CHANNELS, dict(cfg))
 
 
-__all__ = ["CHANNELS", "STATE_CHANNELS", "BatchInputs", "Forcing", "PreparedUpdate",
-           "SimulationResult", "Stepper", "advance_all", "batch_inputs", "checked_update",
-           "run_batch", "selected_channels", "settling_time_s", "simulate", "steps_per_period"]
+__all__ = ["CHANNELS", "OPERATING_CHANNELS", "STATE_CHANNELS", "BatchInputs", "Forcing",
+           "PreparedUpdate", "SimulationResult", "Stepper", "advance_all", "batch_inputs",
+           "checked_update", "run_batch", "selected_channels", "settling_time_s", "simulate",
+           "steps_per_period"]

@@ -81,7 +81,7 @@ def test_monitor_writes_one_row_per_block_and_sees_the_fault(tmp_path, suffix):
     faulty, good = table(out), table(ok)
     assert set(REQUIRED) <= set(faulty)
     assert list(faulty) == ["start_s", "end_s", "first_revolution", "revolutions",
-                            "shaft_speed_rpm", "speed_variation", *NAMES]
+                            "shaft_speed_rpm", "speed_variation", "load_torque_nm", *NAMES]
     # 2 s at 25 rev/s: 49 whole revolutions (the 50th ends after the last sample), those from
     # the first after the start-up in blocks of 10
     first = first_settled(DRIVING_HZ)
@@ -421,13 +421,14 @@ def test_a_stretch_whose_pulses_before_were_cut_starts_after_the_steps_transient
 
 
 @pytest.mark.parametrize("angle", ["tachometer", "true angle"])
-def test_blocks_restart_at_the_load_steps_of_the_configuration(tmp_path, capsys, angle):
+def test_blocks_restart_at_the_load_steps_of_the_run(tmp_path, capsys, angle):
     """A ``steps`` load profile (100 -> 300 -> 100 N·m at 1.5 and 3.5 s) of a cracked gear:
-    the tachometer shows no load step, the configuration does (operating.condition_steps).
-    Before, a block ran over each step and NA4's ensemble held it: every later NA4 of the
-    cracked gear read 0.0015-0.003 (its steady 7.33). Now no block spans a step, each stretch
-    starts a settling time after it with NA4's own ensemble, and every block reads the steady
-    gear's NA4 and FM4 within 2 %, on the tachometer and on the true angle."""
+    the tachometer shows no load step, the run's load_torque_nm channel does
+    (operating.channel_steps). Before, a block ran over each step and NA4's ensemble held it:
+    every later NA4 of the cracked gear read 0.0015-0.003 (its steady 7.33). Now no block
+    spans a step, each stretch starts a settling time after it with NA4's own ensemble, and
+    every block reads the steady gear's NA4 and FM4 within 2 %, on the tachometer and on the
+    true angle; each block's load_torque_nm is the load it ran at."""
     from gear_vibration_sim.integrate import simulate
 
     cfg = params.updated(params.defaults(), {"crack_depth_m": 1e-3, "load_profile": "steps",
@@ -437,30 +438,37 @@ def test_blocks_restart_at_the_load_steps_of_the_configuration(tmp_path, capsys,
     out = tmp_path / "out.csv"
     assert main(["monitor", str(run), "--gear", "driving", "--out", str(out)]
                 + (["--true-angle"] if angle == "true angle" else [])) == 0
-    assert capsys.readouterr().err.count("the speed or load steps at") == 2
+    err = capsys.readouterr().err
+    assert err.count("the speed or load steps at") == 2
+    assert err.count("(its load_torque_nm channel)") == 2
     a = table(out)
     for step_s in (1.5, 3.5):
         assert not np.any((a["start_s"] < step_s + SETTLE_S) & (a["end_s"] > step_s))
+    high = (a["start_s"] > 1.5) & (a["end_s"] < 3.5)
+    np.testing.assert_allclose(a["load_torque_nm"], np.where(high, 300, 100), rtol=1e-9)
     steady = a["end_s"] < 1.5
     assert np.count_nonzero(~steady) >= 6
     for name in ("fm4", "na4"):
         np.testing.assert_allclose(a[name], np.mean(a[name][steady]), rtol=0.02, err_msg=name)
 
 
-def test_blocks_restart_at_a_recorded_live_change(tmp_path, capsys):
-    """A recording whose load was changed live (100 -> 300 N·m at 0.6 s): monitor reads the
-    change from /parameter_events; no block spans it and the first after it starts a settling
-    time later."""
+@pytest.mark.parametrize("channels", ["", "time_s,housing_acceleration_m_s2,tacho_driving"])
+def test_blocks_restart_at_a_recorded_live_change(tmp_path, capsys, channels):
+    """A recording whose load was changed live (100 -> 300 N·m at 0.6 s): monitor finds the
+    change in the load_torque_nm channel, or, in a recording of the sensor's channels alone,
+    reads it from /parameter_events: at the same time, the first sample it applies to; no
+    block spans it and the first after it starts a settling time later."""
     pytest.importorskip("rclpy")
     from test_operating import record_with_change
 
-    cfg = params.updated(params.defaults(), {"crack_depth_m": 1e-3})
+    cfg = params.updated(params.defaults(), {"crack_depth_m": 1e-3, "channels": channels})
     path = tmp_path / "run.mcap"
     changed_at = record_with_change(path, cfg, {"load_torque_nm": 300.0}, 31, 75)
     out = tmp_path / "out.csv"
     assert main(["monitor", str(path), "--gear", "driving", "--revolutions", "5",
                  "--out", str(out)]) == 0
-    assert f"steps at {changed_at:.6f} s (a live change)" in capsys.readouterr().err
+    source = "a live change" if channels else "its load_torque_nm channel"
+    assert f"steps at {changed_at:.6f} s ({source})" in capsys.readouterr().err
     a = table(out)
     before, after = a["end_s"] <= changed_at, a["start_s"] >= changed_at + SETTLE_S
     assert np.all(before | after) and np.count_nonzero(after) >= 3

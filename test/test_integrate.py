@@ -26,10 +26,37 @@ def _system(**changes):
 
 
 def test_channels_are_the_documented_ones():
-    assert CHANNELS[0] == "time_s" and CHANNELS[12] == "mesh_phase" and len(CHANNELS) == 18
+    assert CHANNELS[0] == "time_s" and CHANNELS[12] == "mesh_phase" and len(CHANNELS) == 20
     assert CHANNELS[13:15] == ("driving_angle_rad", "driven_angle_rad")
-    assert CHANNELS[15:] == ("housing_acceleration_m_s2", "tacho_driving", "tacho_driven")
+    assert CHANNELS[15:18] == ("housing_acceleration_m_s2", "tacho_driving", "tacho_driven")
+    assert CHANNELS[18:] == ("speed_rpm", "load_torque_nm")
     assert "dte_m" in CHANNELS and "friction_torque_nm" in CHANNELS
+
+
+def test_the_operating_channels_are_what_turns_the_gears_and_loads_them():
+    """speed_rpm is the speed the shaft angles turn at: from each sample to the next the driving
+    gear turns 2π · speed_rpm / 60 / fs, a second method (the kernel's phase integration)
+    against the label, through a ramp and across a live change; load_torque_nm holds each
+    value of a steps profile between its knots (to round-off: the means are differences of the
+    profile's integral), and the live change's value after it."""
+    fs = 20000.0
+    cfg = params.updated(params.defaults(), {
+        "sample_rate_hz": fs, "speed_rpm": 1200.0, "speed_profile": "ramp",
+        "speed_profile_end_rpm": 1500.0, "speed_profile_duration_s": 0.05, "load_profile": "steps",
+        "load_profile_steps": "0.02:150,0.04:60"})
+    stepper = Stepper(cfg, sensor=False)
+    first = stepper.advance(1200)
+    stepper.update({**cfg, "load_profile": "constant", "load_torque_nm": 80.0})
+    rows = np.vstack((first, stepper.advance(800)))
+    col = {name: rows[:, CHANNELS.index(name)] for name in CHANNELS}
+    turned = np.diff(np.unwrap(col["driving_angle_rad"]))
+    np.testing.assert_allclose(turned, 2 * np.pi * col["speed_rpm"][:-1] / 60 / fs, rtol=1e-9)
+    assert col["speed_rpm"][[0, 1000]] == pytest.approx([1200.15, 1500], rel=1e-9)
+    t, load = col["time_s"], col["load_torque_nm"]
+    base = cfg["load_torque_nm"]
+    for lo, hi, value in ((0.0, 0.02, base), (0.02, 0.04, 150), (0.04, 0.06, 60), (0.06, 1, 80)):
+        held = load[(t > lo - 0.5 / fs) & (t < hi - 1.5 / fs)]     # the samples within
+        assert held.size >= 399 and held == pytest.approx(np.full(held.size, value), rel=1e-9)
 
 
 def test_rk4_converges_at_fourth_order():

@@ -41,6 +41,25 @@ def test_feeding_in_chunks_gives_the_blocks_of_one_call():
     np.testing.assert_allclose(values(pieces), values(whole), rtol=1e-7)
 
 
+def test_each_block_carries_the_mean_load_fed_within_it():
+    """A load rising linearly in time, 100 + 50 t N·m: each block's load_torque_nm is the
+    linear load's mean over the block, its value at the block's mid-time (to the half sample
+    of the samples' grid), in one call and fed in chunks alike; without a load it is NaN."""
+    t, x, theta = run()
+    load = 100.0 + 50.0 * t
+    whole = monitor_signal(t, x, theta, TEETH, N, points=1024, load_torque_nm=load)
+    monitor = BlockMonitor(TEETH, 1024, N)
+    pieces = []
+    for part in np.array_split(np.arange(len(t)), 7):
+        pieces += monitor.feed(t[part], x[part], theta[part], load[part])
+    assert len(whole) == len(pieces) >= 3
+    for b, piece in zip(whole, pieces, strict=True):
+        assert b.load_torque_nm == pytest.approx(100 + 25 * (b.start_s + b.end_s), abs=50 / FS)
+        assert piece.load_torque_nm == b.load_torque_nm
+    assert all(math.isnan(b.load_torque_nm) for b in monitor_signal(t, x, theta, TEETH, N,
+                                                                     points=1024))
+
+
 def test_no_block_spans_samples_of_unknown_angle_and_each_run_is_monitored_as_alone():
     """A NaN angle (a tachometer's cut-out speed step) splits the run: each run of known angle
     gives the blocks it gives alone, NA4 included (its ensemble restarts: one operating

@@ -1,4 +1,5 @@
-"""operating.condition_steps against the stepper's own profiles; the recording's live changes.
+"""operating.condition_steps against the stepper's own profiles; the recording's live changes;
+operating.channel_steps of the stepper's operating channels against condition_steps.
 
 The reference for where the speed and load step is ``integrate.Stepper`` itself: its running
 profiles (``speed_profile``, ``load_profile``) sampled every sample interval, before and after
@@ -11,8 +12,8 @@ import numpy as np
 import pytest
 
 from gear_vibration_sim import params
-from gear_vibration_sim.integrate import Stepper
-from gear_vibration_sim.operating import condition_steps, profile_steps
+from gear_vibration_sim.integrate import CHANNELS, Stepper
+from gear_vibration_sim.operating import channel_steps, condition_steps, profile_steps
 from gear_vibration_sim.profiles import speed_profile
 
 CFG = params.updated(params.defaults(), {
@@ -58,6 +59,45 @@ def test_a_live_change_restarts_the_profiles_and_a_fault_change_does_not():
     assert got == pytest.approx([1.0, 2.0, 2.5, 3.5, 4.5, 5.5])
     assert got == pytest.approx(stepper_jumps(CFG, changes, 6.0),
                                 abs=1 / CFG["sample_rate_hz"])
+
+
+def stepper_channels(cfg, changes, end_s):
+    """time_s, speed_rpm and load_torque_nm as the stepper writes them, live ``changes``
+    applied at their times (rounded to its samples)."""
+    stepper = Stepper(cfg, sensor=False)
+    fs = cfg["sample_rate_hz"]
+    rows = []
+    for time_s, change in [*changes, (end_s, None)]:
+        rows.append(stepper.advance(round(time_s * fs) - round(stepper.time_s * fs)))
+        if change is not None:
+            stepper.update(params.updated(stepper.config, change))
+    data = np.vstack(rows)
+    return (data[:, CHANNELS.index(name)] for name in ("time_s", "speed_rpm", "load_torque_nm"))
+
+
+def test_the_operating_channels_show_the_steps_the_configuration_makes(tmp_path):
+    """channel_steps of the stepper's own speed_rpm and load_torque_nm (each sample the
+    profile's mean over its interval) finds what condition_steps replays from the
+    configuration and the live changes, each to a sample: the knots of a speed steps profile,
+    both ends of a 10 ms segment of a load file, a live change of the load profile (which
+    restarts the speed profile: its steps come again from there, and its first one, to its base
+    value that it held already, is none). A sine of the speed and a slow load ramp have none."""
+    path = tmp_path / "load.csv"
+    path.write_text("time_s,load_torque_nm\n0,100\n1,100\n1.01,140\n3,140\n")
+    cfg = params.updated(params.defaults(), {
+        "speed_profile": "steps", "speed_profile_steps": "0.5:1200,2:1500",
+        "load_profile": "file", "load_profile_file": str(path)})
+    changes = [(2.5, {"load_profile": "constant", "load_torque_nm": 120.0})]
+    time_s, speed, load = stepper_channels(cfg, changes, 4.0)
+    found = sorted(channel_steps(time_s, speed, 0.059) + channel_steps(time_s, load, 0.059))
+    replayed = condition_steps(cfg, changes, 0.0, float(time_s[-1]), within_s=0.059)
+    assert replayed == pytest.approx([0.5, 1.0, 1.01, 2.0, 2.5, 3.0])
+    assert found == pytest.approx(replayed, abs=1.01 / cfg["sample_rate_hz"])
+    smooth = params.updated(params.defaults(), {"speed_profile": "sine",
+                                                "load_profile": "ramp"})
+    time_s, speed, load = stepper_channels(smooth, [], 3.0)
+    assert channel_steps(time_s, speed, 0.059) == channel_steps(time_s, load, 0.059) == []
+    assert condition_steps(smooth, [], 0.0, 3.0, within_s=0.059) == []
 
 
 def test_only_a_steps_profile_jumps():

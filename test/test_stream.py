@@ -354,7 +354,8 @@ def test_a_live_load_change_restarts_the_blocks_after_its_transient_and_a_fault_
     time after it (the step's transient stays out) with NA4's own ensemble, the revolutions
     counted from the run's start (monitor_signal of those samples on the run's unwrapped
     angle: a second run of the same pipeline). A live crack later changes no operating
-    condition: the blocks go on, the same second run's, NA4 trending the fault."""
+    condition: the blocks go on, the same second run's, NA4 trending the fault. Each block is
+    labelled with the load it ran at."""
     from gear_vibration_sim.monitoring import FIELDS, monitor_signal
     from gear_vibration_sim.ros import live_views
 
@@ -371,14 +372,17 @@ def test_a_live_load_change_restarts_the_blocks_after_its_transient_and_a_fault_
     settle_s = live_views.monitor_settling_s(stream.cfg, integrate.CHANNELS,
                                              stream.stepper.system)
     later = rows[:, 0] >= change_s - 0.5 / FS
+    load = rows[:, integrate.CHANNELS.index("load_torque_nm")]
     alone = monitor_signal(rows[later, 0], x[later], angle[later], CFG["teeth_sun"], 2,
-                           points=stream.monitor.points, settle_s=change_s + settle_s)
+                           points=stream.monitor.points, settle_s=change_s + settle_s,
+                           load_torque_nm=load[later])
     live = [dict(zip(FIELDS, m.message.data, strict=True))
             for m in _topic(since, "condition_indicators")]
     assert len(live) >= 12 and len(alone) - 1 <= len(live) <= len(alone)
     # the first whole revolution after the transient, counted from the run's start (25 rev/s)
     assert live[0]["start_s"] >= change_s + settle_s
     assert live[0]["first_revolution"] == math.ceil((change_s + settle_s) * 25.0)
+    assert [v["load_torque_nm"] for v in live] == pytest.approx([300.0] * len(live))
     for values, block in zip(live, alone[:len(live)], strict=True):
         np.testing.assert_allclose([values[n] for n in FIELDS], block.values(), rtol=1e-9,
                                    atol=1e-12)     # speed_variation: round-off of 0
@@ -421,7 +425,7 @@ def test_each_profile_step_restarts_the_monitor_once_whatever_the_ticks():
     restarts, fed = [], []
 
     class Monitor:
-        def feed(self, t, x, a):
+        def feed(self, t, x, a, load):
             fed.append(t.copy())
             return []
 

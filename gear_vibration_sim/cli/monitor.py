@@ -11,8 +11,9 @@ The shaft angle of the chosen gear comes from the once-per-revolution tachometer
 tachometers, docs/sensor.md; the revolutions of a speed step or a stop, where pulses cannot
 show the angle, cut out: no block spans them), else from the model's true angle
 ``<gear>_angle_rad`` (wrapped to [0, 2π)); ``--true-angle`` uses the true angle even when there
-is a tachometer. The steps of the run's speed and load (its configuration's profiles, an MCAP
-recording's live changes: ``operating.condition_steps``) are cut too. The signal
+is a tachometer. The steps of the run's speed and load (its operating channels
+``speed_rpm`` and ``load_torque_nm``, else its configuration's profiles and an MCAP recording's
+live changes: :func:`cut_at_condition_steps`) are cut too. The signal
 (``--channel``, by default the best vibration channel the run has, :data:`VIBRATION_CHANNELS`)
 is resampled on that angle and cut into consecutive blocks of ``--revolutions`` whole
 revolutions, from the first whole revolution after the run's start-up transient
@@ -41,7 +42,12 @@ import numpy as np
 from gear_vibration_sim import params
 from gear_vibration_sim.cli.common import add_param_options, atomic_output, require_suffix
 from gear_vibration_sim.errors import GearVibrationError, ParameterError, require_finite
-from gear_vibration_sim.integrate import VIBRATION_CHANNELS, settling_time_s, vibration_channel
+from gear_vibration_sim.integrate import (
+    OPERATING_CHANNELS,
+    VIBRATION_CHANNELS,
+    settling_time_s,
+    vibration_channel,
+)
 
 NAME = "monitor"
 HELP = ("condition-monitoring indicators of a run (RMS, kurtosis, crest factor, FM0, FM4, NA4, "
@@ -135,8 +141,7 @@ def run_config(run: Run, args: argparse.Namespace) -> dict[str, Any]:
     base = params.defaults()
     if run.config is None:
         print(f"gear-vibration-sim monitor: note: {run.path.name} carries no configuration; "
-              "the gear parameters are the defaults with --params/--set, and only the "
-              "tachometer can show a step of its speed (none of its load)", file=sys.stderr)
+              "the gear parameters are the defaults with --params/--set", file=sys.stderr)
     else:
         base = params.updated(base, {k: v for k, v in run.config.items() if k in params.SCHEMA})
     return params.resolve(args.params, args.assignments, base=base)
@@ -161,12 +166,12 @@ def angle_source(channels: list[str], gear: str, path: Path, true_angle: bool = 
 
 def signal_channel(channels: list[str], requested: str | None) -> str:
     """``requested``, or the first of :data:`VIBRATION_CHANNELS` the run has
-    (``integrate.vibration_channel``). The time, the shaft angles and the tachometers are no
-    signal to monitor.
+    (``integrate.vibration_channel``). The time, the shaft angles, the tachometers and the
+    operating conditions are no signal to monitor.
     """
     if requested is not None:
         signals = [c for c in channels if c != "time_s" and not c.endswith("_angle_rad")
-                   and not c.startswith("tacho_")]
+                   and not c.startswith("tacho_") and c not in OPERATING_CHANNELS]
         if requested not in signals:
             raise ParameterError("--channel", requested,
                                  f"one of the run's signal channels: {', '.join(signals)}")
@@ -246,30 +251,44 @@ def gear_angle(run: Run, source: str, jitter_s: float
 def cut_at_condition_steps(run: Run, cfg: dict[str, Any], angle: np.ndarray, topic: str,
                            settle_s: float) -> np.ndarray:
     """``angle`` (unwrapped, so that revolutions count on) with the sample at each step of the
-    run's speed or load made unknown (NaN): where its configuration's profiles and an MCAP
-    recording's live changes (``recordings.reading.read_parameter_changes``) step
-    (``operating.condition_steps``; a ramp or file segment faster than the settling time
-    ``settle_s`` too), so that no block spans an operating condition's change and the next
-    starts after its transient, with NA4's own ensemble (docs/monitoring.md).
+    run's speed or load made unknown (NaN), so that no block spans an operating condition's
+    change and the next starts after its transient, with NA4's own ensemble
+    (docs/monitoring.md); a step is a change faster than the settling time ``settle_s``. The
+    steps are those of the run's operating channels (``integrate.OPERATING_CHANNELS``,
+    ``operating.channel_steps``) when it has them, else of its configuration's profiles and an
+    MCAP recording's live changes (``recordings.reading.read_parameter_changes``,
+    ``operating.condition_steps``: a recording whose ``channels`` left them out).
     """
-    from gear_vibration_sim.operating import condition_steps
+    from gear_vibration_sim.operating import channel_steps, condition_steps
 
-    changes = []
-    if run.path.suffix.lower() == ".mcap":
-        from gear_vibration_sim.recordings.reading import read_parameter_changes
-
-        changes = read_parameter_changes(run.path, topic)
     time_s = run.column("time_s")
+    found: dict[float, str] = {}
+    if all(name in run.channels for name in OPERATING_CHANNELS):
+        for name in OPERATING_CHANNELS:
+            found.update((t, f"its {name} channel")
+                         for t in channel_steps(time_s, run.column(name), settle_s))
+    elif run.config is None:
+        print(f"gear-vibration-sim monitor: note: {run.path.name} has neither the operating "
+              f"channels ({', '.join(OPERATING_CHANNELS)}) nor a configuration: only the "
+              "tachometer can show a step of its speed, none of its load", file=sys.stderr)
+    else:
+        changes = []
+        if run.path.suffix.lower() == ".mcap":
+            from gear_vibration_sim.recordings.reading import read_parameter_changes
+
+            changes = read_parameter_changes(run.path, topic)
+        live = {t for t, _ in changes}
+        found.update((t, "a live change" if t in live else "the configuration")
+                     for t in condition_steps(cfg, changes, float(time_s[0]),
+                                              float(time_s[-1]), settle_s))
     # a tachometer's angle (NaN where not known) counts its pulses already; the true angle is
     # wrapped
     angle = np.unwrap(angle) if np.all(np.isfinite(angle)) else angle.copy()
-    live = {t for t, _ in changes}
-    for step_s in condition_steps(cfg, changes, float(time_s[0]), float(time_s[-1]),
-                                  settle_s):
+    for step_s, source in sorted(found.items()):
         angle[min(int(np.searchsorted(time_s, step_s)), angle.size - 1)] = np.nan
         print(f"gear-vibration-sim monitor: note: the speed or load steps at {step_s:.6f} s "
-              f"({'a live change' if step_s in live else 'the configuration'}): no block "
-              f"spans it, the next starts {settle_s:.4g} s after it", file=sys.stderr)
+              f"({source}): no block spans it, the next starts {settle_s:.4g} s after it",
+              file=sys.stderr)
     return angle
 
 
@@ -293,10 +312,11 @@ def run(args: argparse.Namespace) -> int:
         if "time_s" not in channels:
             raise GearVibrationError(f"{args.run} has no 'time_s' channel")
         return ["time_s", signal_channel(channels, args.channel),
-                angle_source(channels, args.gear, args.run, args.true_angle)]
+                angle_source(channels, args.gear, args.run, args.true_angle),
+                *(c for c in OPERATING_CHANNELS if c in channels)]
 
     recording = read_run(args.run, select, args.topic)
-    _, channel, source = recording.channels
+    _, channel, source = recording.channels[:3]
     for name in recording.channels:     # the blocks would average across a NaN
         require_finite(name, recording.column(name), recording.column("time_s"))
     if len(recording.data) < 2:
@@ -340,8 +360,11 @@ def run(args: argparse.Namespace) -> int:
                              f"the {teeth} teeth at the run's fastest revolution mesh at "
                              f"{mesh_share:.3g} of it: its harmonics are not in the samples")
     points = points_per_revolution(most, teeth)
+    load = (recording.column("load_torque_nm") if "load_torque_nm" in recording.channels
+            else None)
     blocks = monitor_signal(time_s, x, angle, teeth, args.revolutions, points,
-                            settle_s=settle_s, step_settle_s=step_settle_s)
+                            settle_s=settle_s, step_settle_s=step_settle_s,
+                            load_torque_nm=load)
     table = np.array([b.values() for b in blocks])
     header = ",".join(FIELDS)
     figure = None

@@ -62,6 +62,9 @@ class Block:
     speed_variation: float
     """(fastest − slowest) / mean of the speeds of its revolutions: 0 at a steady speed; the
     blocks of a ramp or a sine profile, where a TSA's orders smear, have more."""
+    load_torque_nm: float
+    """The mean of the load samples fed within the block (N·m; NaN when none were fed: the
+    operating condition its indicators hold for, as a drive's torque signal gives it)."""
 
     @property
     def shaft_speed_rpm(self) -> float:
@@ -72,14 +75,14 @@ class Block:
         """The block as :data:`FIELDS`."""
         return (self.start_s, self.end_s, float(self.first_revolution),
                 float(self.revolutions), self.shaft_speed_rpm, self.speed_variation,
-                *(float(getattr(self.indicators, name)) for name in NAMES))
+                self.load_torque_nm, *(float(getattr(self.indicators, name)) for name in NAMES))
 
 
 FIELDS: tuple[str, ...] = ("start_s", "end_s", "first_revolution", "revolutions",
-                           "shaft_speed_rpm", "speed_variation", *NAMES)
+                           "shaft_speed_rpm", "speed_variation", "load_torque_nm", *NAMES)
 """One block's values in order (:meth:`Block.values`): its span (s on the run's clock), its
-first revolution and revolutions, the gear's mean speed and how much it varied, then the
-indicators: the columns of ``gear-vibration-sim monitor`` and the node's
+first revolution and revolutions, the gear's mean speed and how much it varied, its mean load,
+then the indicators: the columns of ``gear-vibration-sim monitor`` and the node's
 ``condition_indicators``."""
 
 
@@ -102,9 +105,7 @@ class BlockMonitor:
         self.teeth, self.points, self.revolutions = int(teeth), int(points), int(revolutions)
         self.shaft_orders = int(shaft_orders)
         self.settle_s = float(settle_s)
-        self._time = np.empty(0)
-        self._x = np.empty(0)
-        self._angle = np.empty(0)
+        self._time = self._x = self._angle = self._load = np.empty(0)
         self._next: int | None = None       # first revolution of the next block
         self._variances: list[float] = []    # of the ensemble's blocks (NA4)
         self.blocks_done = 0
@@ -136,20 +137,28 @@ class BlockMonitor:
                 raise ParameterError("settle_s", settle_s, "a finite time (s)")
             self.settle_s = float(settle_s)
         kept = 1 if continuous else 0     # the last sample: the unwrapping's reference
-        self._time, self._x, self._angle = (a[a.size - kept:]
-                                            for a in (self._time, self._x, self._angle))
+        self._keep(self._angle.size - kept)
         self._next = None
         self._variances = []
 
-    def feed(self, time_s: np.ndarray, x: np.ndarray, angle_rad: np.ndarray) -> list[Block]:
+    def _keep(self, start: int) -> None:
+        """Forget the samples held before index ``start``."""
+        self._time, self._x, self._angle, self._load = (
+            a[start:] for a in (self._time, self._x, self._angle, self._load))
+
+    def feed(self, time_s: np.ndarray, x: np.ndarray, angle_rad: np.ndarray,
+             load_torque_nm: np.ndarray | None = None) -> list[Block]:
         """Add samples (1-D arrays of equal length, times increasing and evenly spaced, angle in
-        rad wrapped to [0, 2π) or continuous, every value finite); return the blocks they
-        complete, oldest first.
+        rad wrapped to [0, 2π) or continuous, every value finite; optionally the load at each
+        sample, N·m, whose mean over each block it reports); return the blocks they complete,
+        oldest first.
         """
         time_s, x, angle = (np.asarray(a, dtype=float).ravel() for a in (time_s, x, angle_rad))
-        if not time_s.shape == x.shape == angle.shape:
+        load = (np.full(time_s.shape, np.nan) if load_torque_nm is None
+                else np.asarray(load_torque_nm, dtype=float).ravel())
+        if not time_s.shape == x.shape == angle.shape == load.shape:
             raise ParameterError("samples", f"{time_s.size} times, {x.size} values, "
-                                 f"{angle.size} angles", "as many of each")
+                                 f"{angle.size} angles, {load.size} loads", "as many of each")
         if angle.size == 0:
             return []
         require_finite("x", x, time_s)
@@ -160,6 +169,7 @@ class BlockMonitor:
         self._time = np.concatenate((self._time, time_s))
         self._x = np.concatenate((self._x, x))
         self._angle = np.concatenate((self._angle, angle))
+        self._load = np.concatenate((self._load, load))
         return self._blocks()
 
     def _blocks(self) -> list[Block]:
@@ -167,9 +177,7 @@ class BlockMonitor:
         if self._next is None:
             settled = _first_sample(self._time, self.settle_s)
             if self._angle.size - settled < 2:      # hold only the margin before settle_s
-                held = max(0, settled - margin - 1)
-                self._time, self._x, self._angle = (a[held:] for a in (self._time, self._x,
-                                                                       self._angle))
+                self._keep(max(0, settled - margin - 1))
                 return []
             self._next = complete_revolutions(self._angle[settled:])[0]
         out = []
@@ -183,9 +191,7 @@ class BlockMonitor:
             lo, hi = start - margin - 1, end + margin + 1
             out.append(self._block(slice(lo, hi), first))
             self._next = first + self.revolutions
-        keep = max(0, np.searchsorted(self._angle, two_pi * self._next) - margin - 1)
-        self._time, self._x, self._angle = (a[keep:] for a in (self._time, self._x,
-                                                               self._angle))
+        self._keep(max(0, int(np.searchsorted(self._angle, two_pi * self._next)) - margin - 1))
         return out
 
     def _block(self, span: slice, first: int) -> Block:
@@ -195,9 +201,12 @@ class BlockMonitor:
         self._variances.append(float(central_moment(parts.residual, 2)))
         self.blocks_done += 1
         speeds = 1.0 / np.diff(revs.time_s[::self.points])      # rev/s of each revolution
+        time_s = self._time[span]
+        within = (time_s >= revs.start_s) & (time_s < revs.end_s)
         return Block(first, self.revolutions, revs.start_s, revs.end_s,
                      indicators(parts, float(np.mean(self._variances))), parts,
-                     float(np.ptp(speeds) / np.mean(speeds)))
+                     float(np.ptp(speeds) / np.mean(speeds)),
+                     float(np.mean(self._load[span][within])))
 
 
 def _first_sample(time_s: np.ndarray, settle_s: float) -> int:
@@ -240,7 +249,8 @@ def block_revolutions(time_s: np.ndarray, angle_rad: np.ndarray, settle_s: float
 def monitor_signal(time_s: np.ndarray, x: np.ndarray, angle_rad: np.ndarray, teeth: int,
                    revolutions: int, points: int | None = None,
                    shaft_orders: int = SHAFT_ORDERS, settle_s: float = 0.0,
-                   step_settle_s: float = 0.0) -> list[Block]:
+                   step_settle_s: float = 0.0, load_torque_nm: np.ndarray | None = None
+                   ) -> list[Block]:
     """Every complete block of a recorded signal (``points`` per revolution: by default for the
     run's slowest revolution, :func:`~.tsa.samples_per_revolution`), the first starting at or
     after ``settle_s``. Samples whose angle is NaN (not known: a tachometer's speed steps and
@@ -248,9 +258,11 @@ def monitor_signal(time_s: np.ndarray, x: np.ndarray, angle_rad: np.ndarray, tee
     angle (:func:`~.tsa.known_runs`) is fed on its own (:meth:`BlockMonitor.restart`), its
     blocks from ``step_settle_s`` after its first sample (s: the transient of the step in the
     gap) and with NA4's own ensemble. A wrapped angle's revolutions are counted afresh in each
-    run (the turns in a gap are not known); an unwrapped one's count on.
+    run (the turns in a gap are not known); an unwrapped one's count on. ``load_torque_nm``
+    (N·m per sample, optional): each block's mean load (:attr:`Block.load_torque_nm`).
     """
     time_s, x, angle_rad = (np.asarray(a, dtype=float) for a in (time_s, x, angle_rad))
+    load = np.full(time_s.shape, np.nan) if load_torque_nm is None else load_torque_nm
     if points is None:
         points = points_per_revolution(samples_per_revolution(angle_rad), teeth)
     monitor = BlockMonitor(teeth, points, revolutions, shaft_orders, settle_s)
@@ -259,5 +271,5 @@ def monitor_signal(time_s: np.ndarray, x: np.ndarray, angle_rad: np.ndarray, tee
     for run, settled in zip(runs, _settled(time_s, runs, settle_s, step_settle_s),
                             strict=True):
         monitor.restart(settled)
-        blocks += monitor.feed(time_s[run], x[run], angle_rad[run])
+        blocks += monitor.feed(time_s[run], x[run], angle_rad[run], load[run])
     return blocks

@@ -306,6 +306,7 @@ class SensorStream:
         """
         time_s = rows[:, CHANNEL["time_s"]]
         angle = rows[:, CHANNEL[live_views.MONITOR_ANGLE]]
+        load = rows[:, CHANNEL["load_torque_nm"]]
         # a step belongs to the tick holding the first sample at or after it (to a millionth
         # of a sample): the ticks' windows (last tick's last sample, this one's] share ends
         at_s = self._steps_s - 1e-6 / self.sample_rate_hz
@@ -313,11 +314,12 @@ class SensorStream:
         blocks, start = [], 0
         for step_s, at in zip(self._steps_s[lo:hi], at_s[lo:hi], strict=True):
             cut = int(np.searchsorted(time_s, at))
-            blocks += monitor.feed(time_s[start:cut], vibration[start:cut],
-                                        angle[start:cut])
+            blocks += monitor.feed(time_s[start:cut], vibration[start:cut], angle[start:cut],
+                                   load[start:cut])
             monitor.restart(float(step_s) + self._settle_s, continuous=True)
             start = cut
-        return blocks + monitor.feed(time_s[start:], vibration[start:], angle[start:])
+        return blocks + monitor.feed(time_s[start:], vibration[start:], angle[start:],
+                                     load[start:])
 
     def _indicators(self, block: Block, t_ns: int) -> list[Outgoing]:
         """``condition_indicators`` and its ``/diagnostics`` status for one block."""
