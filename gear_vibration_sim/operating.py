@@ -16,7 +16,8 @@ step.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+import math
+from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -30,86 +31,60 @@ value, that :func:`profile_steps` takes for a step: a noisy file's wiggles (0.2 
 transient spoiled NA4's ensemble were tens of percent."""
 
 
-def fast_changes(times_s: np.ndarray, values: np.ndarray, within_s: float,
-                 scale: float) -> tuple[np.ndarray, np.ndarray]:
-    """(starts, ends) (s) of the stretches over which the piecewise-linear curve through
-    (``times_s``, ``values``) steps: moves one way faster than the system settles.
-
-    A segment is fast when its rate, over ``within_s`` (s), covers what the curve moves in all
-    (its total variation) from ``within_s`` before the segment to ``within_s`` after it, and
-    the curve moves on the whole one way there (its net change at least half that variation);
-    consecutive fast segments of one sign make a stretch, a step when it carries at least half
-    the net change around it and :data:`STEP_SHARE` of ``scale``. A change faster than the
-    system settles excites it as a step does. The rule holds however finely the curve is
-    sampled (a segment's test is its rate, a stretch's its change), so a profile's knots
-    (:func:`profile_steps`) and a recorded channel's samples (:func:`channel_steps`) give the
-    same steps, to a sample: a file sampled finely along a slow curve has no fast segment,
-    and a noisy file's wiggles, each as fast, go back and forth. A sine is no step. Array
-    work, no loop over the samples.
-    """
-    times, values = np.asarray(times_s, dtype=float), np.asarray(values, dtype=float)
-    change = np.diff(values)
-    if change.size == 0:
-        return np.empty(0), np.empty(0)
-    a, b = times[:-1], times[1:]
-    moved = np.concatenate(([0.0], np.cumsum(np.abs(change))))
-
-    def around(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(total variation, |net change|) from ``within_s`` before ``lo`` to after ``hi``."""
-        first = np.maximum(np.searchsorted(times, lo - within_s, "right") - 1, 0)
-        last = np.minimum(np.searchsorted(times, hi + within_s), change.size)
-        net = np.interp(hi + within_s, times, values) - np.interp(lo - within_s, times, values)
-        return moved[last] - moved[first], np.abs(net)
-
-    variation, net = around(a, b)
-    sign = np.sign(change) * ((np.abs(change) * within_s >= variation * (b - a))
-                              & (2 * net >= variation) & (change != 0))
-    # stretches: runs of one nonzero sign
-    edges = np.flatnonzero(np.diff(np.concatenate(([0.0], sign, [0.0]))))
-    first, last = edges[:-1], edges[1:]            # segments first .. last - 1 of each run
-    keep = sign[first] != 0
-    first, last = first[keep], last[keep]
-    moved_by = np.abs(values[last] - values[first])
-    _, net = around(times[first], times[last])
-    step = (moved_by >= STEP_SHARE * scale) & (2 * moved_by >= net)
-    return times[first[step]], times[last[step]]
-
-
 def profile_steps(profile: Profile, t0_s: float, t1_s: float, within_s: float = 0.0
                   ) -> list[float]:
     """Times (s) in (``t0_s``, ``t1_s``) at which ``profile`` steps: the knots of a ``steps``
-    profile where its value changes, and the :func:`fast_changes` of a ``ramp`` or ``file``
-    profile's knots (``within_s``: the settling time; :data:`STEP_SHARE` of the profile's
-    largest value). A constant or a sine profile has none.
+    profile where its value changes, and both ends of a ``ramp`` or ``file`` segment fast
+    enough that its change, spread over ``within_s`` (s), matches what the profile moves in
+    all (its total variation) from ``within_s`` before the segment to ``within_s`` after it,
+    and the profile moves on the whole one way there, mostly by that segment (its net change
+    at least half that variation, and at most twice the segment's; the change at least
+    :data:`STEP_SHARE` of the profile's largest value): a change faster than the
+    system settles excites it as a step does, whereas a
+    file sampled finely along a slow curve has short segments that each change little of
+    what their neighbours move, and a noisy file's wiggles, each as fast, go back and forth.
+    A sine is no step. Array work, no loop over the knots.
     """
     if profile.kind in ("constant", "sine"):
         return []
     times = profile.start_s + np.asarray(profile.times, dtype=float)
-    values = np.asarray(profile.values, dtype=float)
+    change = np.abs(np.diff(np.asarray(profile.values, dtype=float)))
+    a, b = times[:-1], times[1:]
     if profile.kind == "steps":
-        steps = times[1:][np.diff(values) != 0]
+        steps = b[change > 0]
     else:
-        steps = np.concatenate(fast_changes(times, values, within_s,
-                                            float(np.max(np.abs(values)))))
+        # the variation within the window exactly: the cumulative variation of a
+        # piecewise-linear curve is piecewise linear too (whole segments reaching into the
+        # window overstated it: a slow ramp after a 30 ms jump hid the jump, outside review)
+        moved = np.concatenate(([0.0], np.cumsum(change)))
+        variation = (np.interp(b + within_s, times, moved)
+                     - np.interp(a - within_s, times, moved))
+        net = np.abs(profile.value(b + within_s) - profile.value(a - within_s))
+        fast = ((change >= STEP_SHARE * float(np.max(np.abs(profile.values))))
+                & (change * within_s >= variation * (b - a))
+                & (2 * net >= variation) & (2 * change >= net))
+        steps = np.concatenate((a[fast], b[fast]))
     return sorted({float(t) for t in steps if t0_s < t < t1_s})
 
 
-def channel_steps(time_s: np.ndarray, values: np.ndarray, within_s: float) -> list[float]:
-    """Times (s) strictly within a recorded operating channel (``integrate.OPERATING_CHANNELS``:
-    each sample the profile's mean over its interval, so a ``steps`` knot shows as a jump over
-    one or two samples) at which it steps: its :func:`fast_changes` (``within_s``: the
-    settling time; :data:`STEP_SHARE` of its largest value): both ends of a stretch, one time
-    for a jump (a stretch of at most two sample intervals: the first sample holding the new
-    value, where a ``steps`` knot or a live change that made it is found from the
-    configuration, :func:`condition_steps`).
+def _stretches(cfg: Mapping[str, Any], changes: Sequence[tuple[float, Mapping[str, Any]]],
+               t1_s: float) -> Iterator[tuple[float, float, Profile, Profile]]:
+    """(start, end, speed profile, load profile) (s, and the profiles in force) of each stretch
+    of a run of configuration ``cfg`` at time 0 with the live ``changes`` (simulated time, the
+    values set), in time order, up to ``t1_s``: a change of a :data:`profiles.PROFILE_NAMES`
+    parameter restarts both profiles at its time, as ``integrate.Stepper.apply`` does.
     """
-    time_s, values = np.asarray(time_s, dtype=float), np.asarray(values, dtype=float)
-    if values.size < 2 or np.ptp(values) == 0.0:
-        return []
-    starts, ends = fast_changes(time_s, values, within_s, float(np.max(np.abs(values))))
-    jump = ends - starts <= 2.5 * float(np.median(np.diff(time_s)))
-    steps = np.concatenate((ends, starts[~jump]))
-    return sorted({float(t) for t in steps if time_s[0] < t < time_s[-1]})
+    current, start = dict(cfg), 0.0
+    for time_s, values in [*changes, (t1_s, {})]:
+        restarts = any(current.get(n) != v for n, v in values.items() if n in PROFILE_NAMES)
+        if restarts or time_s >= t1_s:
+            speed, load = (make(current).starting_at(start) for make in (speed_profile,
+                                                                           load_profile))
+            yield start, min(time_s, t1_s), speed, load
+            start = time_s
+        current.update(values)
+        if time_s >= t1_s:
+            return
 
 
 def condition_steps(cfg: Mapping[str, Any], changes: Sequence[tuple[float, Mapping[str, Any]]],
@@ -121,16 +96,31 @@ def condition_steps(cfg: Mapping[str, Any], changes: Sequence[tuple[float, Mappi
     (:func:`profile_steps`, ``within_s``).
     """
     steps: list[float] = []
-    current, start = dict(cfg), 0.0
-    for time_s, values in [*changes, (t1_s, {})]:
-        speed, load = (make(current).starting_at(start) for make in (speed_profile,
-                                                                       load_profile))
-        end = min(time_s, t1_s)
+    for start, end, speed, load in _stretches(cfg, changes, t1_s):
+        if t0_s < start < t1_s:
+            steps.append(start)
         steps += profile_steps(speed, max(t0_s, start), end, within_s)
         steps += profile_steps(load, max(t0_s, start), end, within_s)
-        if any(current.get(n) != v for n, v in values.items() if n in PROFILE_NAMES):
-            if t0_s < time_s < t1_s:
-                steps.append(time_s)
-            start = time_s
-        current.update(values)
     return sorted(set(steps))
+
+
+def condition_values(cfg: Mapping[str, Any], changes: Sequence[tuple[float, Mapping[str, Any]]],
+                     time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(speed in rpm, load in N·m) at each sample of ``time_s`` (s, increasing) of a run of
+    configuration ``cfg`` with the live ``changes``, as ``integrate.Stepper`` applies them and
+    its operating channels (``integrate.OPERATING_CHANNELS``) record them: the mean of the
+    profile in force over each sample's interval (to the next sample; the last one's as long
+    as the one before), a change acting from the first sample at or after it. A recorded
+    channel that departs from these is a run that ``cfg`` and ``changes`` do not describe.
+    """
+    time_s = np.asarray(time_s, dtype=float)
+    step = time_s[-1] - time_s[-2] if time_s.size > 1 else 1.0
+    edges = np.append(time_s, time_s[-1] + step)
+    out = np.empty((2, time_s.size))
+    for start, end, *profiles in _stretches(cfg, changes, math.inf):
+        lo, hi = np.searchsorted(time_s, [start, end])
+        if hi > lo:
+            span = edges[lo:hi + 1]
+            for row, profile in enumerate(profiles):
+                out[row, lo:hi] = np.diff(profile.integral(span)) / np.diff(span)
+    return out[0], out[1]

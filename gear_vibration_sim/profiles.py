@@ -71,7 +71,9 @@ class Profile:
     """The parameter it drives: ``speed_rpm`` or ``load_torque_nm``."""
     kind: str
     base: float
-    """The value at the start (the parameter's value; the first row for ``file``)."""
+    """The parameter's value (``speed_rpm``, ``load_torque_nm``): the value at the start of
+    every kind but ``file`` (whose values are absolute), and the value the model's system is
+    built at, which ``integrate.Stepper`` scales by the profile's values."""
     unit: str
     times: tuple[float, ...] = (0.0,)
     values: tuple[float, ...] = ()
@@ -268,8 +270,7 @@ def _profile(cfg: Mapping[str, Any], quantity: str, base: params.Param, suffix: 
                              "'file'")
     times, values = read_csv(f"{prefix}_file", path, base)
     _check_range(f"{prefix}_file", path, values, base, "values")
-    return replace(make(times=tuple(map(float, times)), values=tuple(map(float, values))),
-                   base=float(values[0]))
+    return make(times=tuple(map(float, times)), values=tuple(map(float, values)))
 
 
 def speed_profile(cfg: Mapping[str, Any]) -> Profile:

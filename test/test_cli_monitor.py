@@ -423,12 +423,13 @@ def test_a_stretch_whose_pulses_before_were_cut_starts_after_the_steps_transient
 @pytest.mark.parametrize("angle", ["tachometer", "true angle"])
 def test_blocks_restart_at_the_load_steps_of_the_run(tmp_path, capsys, angle):
     """A ``steps`` load profile (100 -> 300 -> 100 N·m at 1.5 and 3.5 s) of a cracked gear:
-    the tachometer shows no load step, the run's load_torque_nm channel does
-    (operating.channel_steps). Before, a block ran over each step and NA4's ensemble held it:
-    every later NA4 of the cracked gear read 0.0015-0.003 (its steady 7.33). Now no block
-    spans a step, each stretch starts a settling time after it with NA4's own ensemble, and
-    every block reads the steady gear's NA4 and FM4 within 2 %, on the tachometer and on the
-    true angle; each block's load_torque_nm is the load it ran at."""
+    the tachometer shows no load step, the configuration does (operating.condition_steps),
+    and the run's load_torque_nm channel agrees with it. Before, a block ran over each step
+    and NA4's ensemble held it: every later NA4 of the cracked gear read 0.0015-0.003 (its
+    steady 7.33). Now no block spans a step, each stretch starts a settling time after it
+    with NA4's own ensemble, and every block reads the steady gear's NA4 and FM4 within 2 %,
+    on the tachometer and on the true angle; each block's load_torque_nm is the load it ran
+    at."""
     from gear_vibration_sim.integrate import simulate
 
     cfg = params.updated(params.defaults(), {"crack_depth_m": 1e-3, "load_profile": "steps",
@@ -440,7 +441,7 @@ def test_blocks_restart_at_the_load_steps_of_the_run(tmp_path, capsys, angle):
                 + (["--true-angle"] if angle == "true angle" else [])) == 0
     err = capsys.readouterr().err
     assert err.count("the speed or load steps at") == 2
-    assert err.count("(its load_torque_nm channel)") == 2
+    assert err.count("(the configuration)") == 2 and "does not describe" not in err
     a = table(out)
     for step_s in (1.5, 3.5):
         assert not np.any((a["start_s"] < step_s + SETTLE_S) & (a["end_s"] > step_s))
@@ -452,12 +453,34 @@ def test_blocks_restart_at_the_load_steps_of_the_run(tmp_path, capsys, angle):
         np.testing.assert_allclose(a[name], np.mean(a[name][steady]), rtol=0.02, err_msg=name)
 
 
+def test_a_run_its_configuration_does_not_describe_is_said(tmp_path, capsys):
+    """A CSV (no configuration) of a run whose load steps 100 -> 300 N·m at 0.5 s: its
+    load_torque_nm channel departs from the defaults' constant load there, which stderr says
+    (where, both values); given the run's profile with --set, it agrees, and the step is cut."""
+    from gear_vibration_sim.integrate import simulate
+
+    steps = {"load_profile": "steps", "load_profile_steps": "0.5:300"}
+    res = simulate(params.updated(params.defaults(), steps), 1.0)
+    run = write(tmp_path / "run.csv", list(res.channels), res.data)
+    out = tmp_path / "out.csv"
+    assert main(["monitor", str(run), "--gear", "driving", "--revolutions", "2",
+                 "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "the run's load_torque_nm reads 300 at 0.500000 s where its configuration" in err
+    assert "applies 100" in err and "steps at" not in err
+    sets = [a for k, v in steps.items() for a in ("--set", f"{k}={v}")]
+    assert main(["monitor", str(run), "--gear", "driving", "--revolutions", "2",
+                 "--out", str(out), *sets]) == 0
+    err = capsys.readouterr().err
+    assert "does not describe" not in err and "steps at 0.500000 s (the configuration)" in err
+
+
 @pytest.mark.parametrize("channels", ["", "time_s,housing_acceleration_m_s2,tacho_driving"])
 def test_blocks_restart_at_a_recorded_live_change(tmp_path, capsys, channels):
-    """A recording whose load was changed live (100 -> 300 N·m at 0.6 s): monitor finds the
-    change in the load_torque_nm channel, or, in a recording of the sensor's channels alone,
-    reads it from /parameter_events: at the same time, the first sample it applies to; no
-    block spans it and the first after it starts a settling time later."""
+    """A recording whose load was changed live (100 -> 300 N·m at 0.6 s), of every channel or
+    of the sensor's alone: monitor reads the change from /parameter_events (the operating
+    channels, where recorded, agree with it); no block spans it and the first after it starts
+    a settling time later."""
     pytest.importorskip("rclpy")
     from test_operating import record_with_change
 
@@ -467,8 +490,8 @@ def test_blocks_restart_at_a_recorded_live_change(tmp_path, capsys, channels):
     out = tmp_path / "out.csv"
     assert main(["monitor", str(path), "--gear", "driving", "--revolutions", "5",
                  "--out", str(out)]) == 0
-    source = "a live change" if channels else "its load_torque_nm channel"
-    assert f"steps at {changed_at:.6f} s ({source})" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert f"steps at {changed_at:.6f} s (a live change)" in err and "does not describe" not in err
     a = table(out)
     before, after = a["end_s"] <= changed_at, a["start_s"] >= changed_at + SETTLE_S
     assert np.all(before | after) and np.count_nonzero(after) >= 3

@@ -59,6 +59,32 @@ def test_the_operating_channels_are_what_turns_the_gears_and_loads_them():
         assert held.size >= 399 and held == pytest.approx(np.full(held.size, value), rel=1e-9)
 
 
+def test_a_file_profile_is_absolute(tmp_path):
+    """Speed and load files whose first rows (1000 rpm, 200 N·m) are not speed_rpm and
+    load_torque_nm (1500 rpm, 100 N·m): a file's values are absolute (docs/profiles.md), so
+    the gear turns at the file's speed and the mesh carries the file's torque, its mean force
+    the torque over the driving gear's base radius (an outside review: they were scaled by the
+    file's first row, the gear turning at 1500 rpm while speed_rpm read 1000)."""
+    from gear_vibration_sim.geometry import GearPair
+
+    speed, load = tmp_path / "speed.csv", tmp_path / "load.csv"
+    speed.write_text("time_s,speed_rpm\n0,1000\n1,1000\n")
+    load.write_text("time_s,load_torque_nm\n0,200\n1,200\n")
+    fs = 25600.0
+    cfg = params.updated(params.defaults(), {
+        "speed_profile": "file", "speed_profile_file": str(speed),
+        "load_profile": "file", "load_profile_file": str(load)})
+    rows = Stepper(cfg, sensor=False).advance(int(0.2 * fs))
+    col = {name: rows[:, CHANNELS.index(name)] for name in CHANNELS}
+    turned = np.diff(np.unwrap(col["driving_angle_rad"]))
+    np.testing.assert_allclose(turned, 2 * np.pi * 1000 / 60 / fs, rtol=1e-9)
+    np.testing.assert_allclose(col["speed_rpm"], 1000, rtol=1e-9)
+    np.testing.assert_allclose(col["load_torque_nm"], 200, rtol=1e-9)
+    later = col["time_s"] >= 0.1     # after the start-up; 31.7 mesh periods of 19 teeth
+    force = np.mean(col["mesh_force_n"][later])
+    assert force == pytest.approx(200 / GearPair.from_config(cfg).base_radius_1_m, rel=0.02)
+
+
 def test_rk4_converges_at_fourth_order():
     # smooth case: time-varying stiffness, no backlash (never loses contact)
     system = _system(backlash=0.0, excitation_frequency=1.3)

@@ -1,5 +1,5 @@
 """operating.condition_steps against the stepper's own profiles; the recording's live changes;
-operating.channel_steps of the stepper's operating channels against condition_steps.
+operating.condition_values against the stepper's operating channels.
 
 The reference for where the speed and load step is ``integrate.Stepper`` itself: its running
 profiles (``speed_profile``, ``load_profile``) sampled every sample interval, before and after
@@ -13,7 +13,7 @@ import pytest
 
 from gear_vibration_sim import params
 from gear_vibration_sim.integrate import CHANNELS, Stepper
-from gear_vibration_sim.operating import channel_steps, condition_steps, profile_steps
+from gear_vibration_sim.operating import condition_steps, condition_values, profile_steps
 from gear_vibration_sim.profiles import speed_profile
 
 CFG = params.updated(params.defaults(), {
@@ -61,43 +61,44 @@ def test_a_live_change_restarts_the_profiles_and_a_fault_change_does_not():
                                 abs=1 / CFG["sample_rate_hz"])
 
 
-def stepper_channels(cfg, changes, end_s):
-    """time_s, speed_rpm and load_torque_nm as the stepper writes them, live ``changes``
-    applied at their times (rounded to its samples)."""
-    stepper = Stepper(cfg, sensor=False)
-    fs = cfg["sample_rate_hz"]
-    rows = []
-    for time_s, change in [*changes, (end_s, None)]:
-        rows.append(stepper.advance(round(time_s * fs) - round(stepper.time_s * fs)))
-        if change is not None:
-            stepper.update(params.updated(stepper.config, change))
-    data = np.vstack(rows)
-    return (data[:, CHANNELS.index(name)] for name in ("time_s", "speed_rpm", "load_torque_nm"))
-
-
-def test_the_operating_channels_show_the_steps_the_configuration_makes(tmp_path):
-    """channel_steps of the stepper's own speed_rpm and load_torque_nm (each sample the
-    profile's mean over its interval) finds what condition_steps replays from the
-    configuration and the live changes, each to a sample: the knots of a speed steps profile,
-    both ends of a 10 ms segment of a load file, a live change of the load profile (which
-    restarts the speed profile: its steps come again from there, and its first one, to its base
-    value that it held already, is none). A sine of the speed and a slow load ramp have none."""
+def test_the_replayed_conditions_are_the_stepper_channels(tmp_path):
+    """condition_values replays a configuration and its live changes into what the stepper
+    writes as speed_rpm and load_torque_nm (each sample the mean of the profile in force over
+    its interval): a speed steps profile, a load file, a live change of the load profile at
+    2.5 s restarting both (the speed steps come again from there) and a live change of the
+    sample rate at 3 s, equal to round-off."""
     path = tmp_path / "load.csv"
-    path.write_text("time_s,load_torque_nm\n0,100\n1,100\n1.01,140\n3,140\n")
+    path.write_text("time_s,load_torque_nm\n0,120\n1,120\n1.01,160\n3,140\n")
     cfg = params.updated(params.defaults(), {
         "speed_profile": "steps", "speed_profile_steps": "0.5:1200,2:1500",
         "load_profile": "file", "load_profile_file": str(path)})
-    changes = [(2.5, {"load_profile": "constant", "load_torque_nm": 120.0})]
-    time_s, speed, load = stepper_channels(cfg, changes, 4.0)
-    found = sorted(channel_steps(time_s, speed, 0.059) + channel_steps(time_s, load, 0.059))
-    replayed = condition_steps(cfg, changes, 0.0, float(time_s[-1]), within_s=0.059)
-    assert replayed == pytest.approx([0.5, 1.0, 1.01, 2.0, 2.5, 3.0])
-    assert found == pytest.approx(replayed, abs=1.01 / cfg["sample_rate_hz"])
-    smooth = params.updated(params.defaults(), {"speed_profile": "sine",
-                                                "load_profile": "ramp"})
-    time_s, speed, load = stepper_channels(smooth, [], 3.0)
-    assert channel_steps(time_s, speed, 0.059) == channel_steps(time_s, load, 0.059) == []
-    assert condition_steps(smooth, [], 0.0, 3.0, within_s=0.059) == []
+    changes = [(2.5, {"load_profile": "sine", "load_torque_nm": 90.0}),
+               (3.0, {"sample_rate_hz": 20000.0})]
+    stepper = Stepper(cfg, sensor=False)
+    rows = [stepper.advance(64000)]
+    for time_s, change in changes:
+        stepper.update(params.updated(stepper.config, change))
+        rows.append(stepper.advance(12800 if time_s == 2.5 else 20000))
+    data = np.vstack(rows)
+    time_s = data[:, 0]
+    assert time_s[64000] == 2.5 and time_s[76800] == pytest.approx(3.0, abs=1e-12)
+    speed, load = condition_values(cfg, [(time_s[64000], changes[0][1]),
+                                         (time_s[76800], changes[1][1])], time_s)
+    for name, replayed in (("speed_rpm", speed), ("load_torque_nm", load)):
+        recorded = data[:, CHANNELS.index(name)]
+        np.testing.assert_allclose(replayed, recorded, rtol=1e-9, err_msg=name)
+    assert np.ptp(speed) == pytest.approx(300) and np.ptp(load) > 40
+
+
+def test_a_fast_segment_next_to_a_slow_one_is_a_step(tmp_path):
+    """A load file rising 100 N·m in 30 ms at 1 s, then slowly 100 N·m more over 4 s: the
+    fast segment is a step at both ends (an outside review: counting the whole slow segment
+    that reaches into its window as its variation hid it)."""
+    path = tmp_path / "load.csv"
+    path.write_text("time_s,load_torque_nm\n0,100\n1,100\n1.03,200\n5,300\n")
+    cfg = params.updated(params.defaults(), {"load_profile": "file",
+                                             "load_profile_file": str(path)})
+    assert condition_steps(cfg, [], 0.0, 6.0, within_s=0.059) == pytest.approx([1.0, 1.03])
 
 
 def test_only_a_steps_profile_jumps():

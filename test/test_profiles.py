@@ -160,7 +160,7 @@ def test_load_profile_sine():
 def test_file_profile_reads_the_csv(tmp_path):
     path = _csv(tmp_path, [(1.0, 40.0), (3.0, 80.0)], header="time_s, load_torque_nm")
     load = profiles.load_profile(dict(BASE, load_profile="file", load_profile_file=path))
-    assert load.base == 40.0
+    assert load.base == BASE["load_torque_nm"] != 40.0    # the parameter; the values absolute
     np.testing.assert_allclose(load.value([0.0, 1.0, 2.5, 9.0]), [40.0, 40.0, 70.0, 80.0])
 
 

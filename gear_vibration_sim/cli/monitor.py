@@ -11,9 +11,9 @@ The shaft angle of the chosen gear comes from the once-per-revolution tachometer
 tachometers, docs/sensor.md; the revolutions of a speed step or a stop, where pulses cannot
 show the angle, cut out: no block spans them), else from the model's true angle
 ``<gear>_angle_rad`` (wrapped to [0, 2π)); ``--true-angle`` uses the true angle even when there
-is a tachometer. The steps of the run's speed and load (its operating channels
-``speed_rpm`` and ``load_torque_nm``, else its configuration's profiles and an MCAP recording's
-live changes: :func:`cut_at_condition_steps`) are cut too. The signal
+is a tachometer. The steps of the run's speed and load (its configuration's profiles, an MCAP
+recording's live changes: :func:`cut_at_condition_steps`, which also checks them against the
+run's operating channels ``speed_rpm`` and ``load_torque_nm``) are cut too. The signal
 (``--channel``, by default the best vibration channel the run has, :data:`VIBRATION_CHANNELS`)
 is resampled on that angle and cut into consecutive blocks of ``--revolutions`` whole
 revolutions, from the first whole revolution after the run's start-up transient
@@ -141,7 +141,8 @@ def run_config(run: Run, args: argparse.Namespace) -> dict[str, Any]:
     base = params.defaults()
     if run.config is None:
         print(f"gear-vibration-sim monitor: note: {run.path.name} carries no configuration; "
-              "the gear parameters are the defaults with --params/--set", file=sys.stderr)
+              "the gear parameters and the operating profiles are the defaults with "
+              "--params/--set", file=sys.stderr)
     else:
         base = params.updated(base, {k: v for k, v in run.config.items() if k in params.SCHEMA})
     return params.resolve(args.params, args.assignments, base=base)
@@ -251,44 +252,46 @@ def gear_angle(run: Run, source: str, jitter_s: float
 def cut_at_condition_steps(run: Run, cfg: dict[str, Any], angle: np.ndarray, topic: str,
                            settle_s: float) -> np.ndarray:
     """``angle`` (unwrapped, so that revolutions count on) with the sample at each step of the
-    run's speed or load made unknown (NaN), so that no block spans an operating condition's
-    change and the next starts after its transient, with NA4's own ensemble
-    (docs/monitoring.md); a step is a change faster than the settling time ``settle_s``. The
-    steps are those of the run's operating channels (``integrate.OPERATING_CHANNELS``,
-    ``operating.channel_steps``) when it has them, else of its configuration's profiles and an
-    MCAP recording's live changes (``recordings.reading.read_parameter_changes``,
-    ``operating.condition_steps``: a recording whose ``channels`` left them out).
+    run's speed or load made unknown (NaN): where its configuration's profiles and an MCAP
+    recording's live changes (``recordings.reading.read_parameter_changes``) step
+    (``operating.condition_steps``; a ramp or file segment faster than the settling time
+    ``settle_s`` too), so that no block spans an operating condition's change and the next
+    starts after its transient, with NA4's own ensemble (docs/monitoring.md). Where the run's
+    operating channels (``integrate.OPERATING_CHANNELS``) depart from what that configuration
+    applies (``operating.condition_values``: a CSV without its parameters given, a file of a
+    split recording after a live change restarted a profile), stderr says so: the steps there
+    are not known.
     """
-    from gear_vibration_sim.operating import channel_steps, condition_steps
+    from gear_vibration_sim.operating import condition_steps, condition_values
 
+    changes = []
+    if run.path.suffix.lower() == ".mcap":
+        from gear_vibration_sim.recordings.reading import read_parameter_changes
+
+        changes = read_parameter_changes(run.path, topic)
     time_s = run.column("time_s")
-    found: dict[float, str] = {}
-    if all(name in run.channels for name in OPERATING_CHANNELS):
-        for name in OPERATING_CHANNELS:
-            found.update((t, f"its {name} channel")
-                         for t in channel_steps(time_s, run.column(name), settle_s))
-    elif run.config is None:
-        print(f"gear-vibration-sim monitor: note: {run.path.name} has neither the operating "
-              f"channels ({', '.join(OPERATING_CHANNELS)}) nor a configuration: only the "
-              "tachometer can show a step of its speed, none of its load", file=sys.stderr)
-    else:
-        changes = []
-        if run.path.suffix.lower() == ".mcap":
-            from gear_vibration_sim.recordings.reading import read_parameter_changes
-
-            changes = read_parameter_changes(run.path, topic)
-        live = {t for t, _ in changes}
-        found.update((t, "a live change" if t in live else "the configuration")
-                     for t in condition_steps(cfg, changes, float(time_s[0]),
-                                              float(time_s[-1]), settle_s))
+    for name, applied in zip(OPERATING_CHANNELS, condition_values(cfg, changes, time_s),
+                             strict=True):
+        if name in run.channels:
+            recorded = run.column(name)
+            off = np.abs(recorded - applied) > 1e-6 * max(1.0, float(np.max(np.abs(applied))))
+            if np.any(off):
+                k = int(np.argmax(off))
+                print(f"gear-vibration-sim monitor: note: the run's {name} reads "
+                      f"{recorded[k]:.6g} at {time_s[k]:.6f} s where its configuration (with "
+                      f"--params/--set) applies {applied[k]:.6g}: it does not describe the run "
+                      f"from there, and the steps of the run's {name} there are not known "
+                      "(give the run's profiles with --params/--set)", file=sys.stderr)
     # a tachometer's angle (NaN where not known) counts its pulses already; the true angle is
     # wrapped
     angle = np.unwrap(angle) if np.all(np.isfinite(angle)) else angle.copy()
-    for step_s, source in sorted(found.items()):
+    live = {t for t, _ in changes}
+    for step_s in condition_steps(cfg, changes, float(time_s[0]), float(time_s[-1]),
+                                  settle_s):
         angle[min(int(np.searchsorted(time_s, step_s)), angle.size - 1)] = np.nan
         print(f"gear-vibration-sim monitor: note: the speed or load steps at {step_s:.6f} s "
-              f"({source}): no block spans it, the next starts {settle_s:.4g} s after it",
-              file=sys.stderr)
+              f"({'a live change' if step_s in live else 'the configuration'}): no block "
+              f"spans it, the next starts {settle_s:.4g} s after it", file=sys.stderr)
     return angle
 
 
