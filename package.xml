@@ -2,7 +2,7 @@
 <?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
 <package format="3">
   <name>gear_vibration_sim</name>
-  <version>0.1.0</version>
+  <version>0.2.0</version>
   <description>Real-time gear-bearing vibration simulator (fractal mesh stiffness, sliding friction, backlash) that publishes a virtual vibration sensor and records MCAP.</description>
   <maintainer email="maintainers@users.noreply.github.com">gear_vibration_sim developers</maintainer>
   <license>Apache-2.0</license>

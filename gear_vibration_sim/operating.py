@@ -122,5 +122,6 @@ def condition_values(cfg: Mapping[str, Any], changes: Sequence[tuple[float, Mapp
         if hi > lo:
             span = edges[lo:hi + 1]
             for row, profile in enumerate(profiles):
-                out[row, lo:hi] = np.diff(profile.integral(span)) / np.diff(span)
+                out[row, lo:hi] = (profile.base if profile.kind == "constant"   # as the stepper
+                                   else np.diff(profile.integral(span)) / np.diff(span))
     return out[0], out[1]

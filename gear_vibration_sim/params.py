@@ -196,9 +196,13 @@ _CORE: tuple[Param, ...] = (
     _P("oil_viscosity_mpas", 30.0, "mPa*s", "Dynamic viscosity of the lubricant at oil "
        "temperature.", "friction", 0.5, 2000.0, live=True),
     # --- operating point --------------------------------------------------------------------
-    _P("speed_rpm", 1500.0, "rpm", "Rotational speed of the driving gear.", "operating",
+    _P("speed_rpm", 1500.0, "rpm", "Rotational speed of the driving gear (the speed "
+       "profile's base; the model's system is built at it: a file profile's values are "
+       "absolute, set it near them).", "operating",
        1.0, 20000.0, live=True),
-    _P("load_torque_nm", 100.0, "N*m", "Mean torque on the driving gear.", "operating",
+    _P("load_torque_nm", 100.0, "N*m", "Mean torque on the driving gear (the load "
+       "profile's base; the model's system is built at it: a file profile's values are "
+       "absolute, set it near them).", "operating",
        0.0, 20000.0, live=True),
     _P("transmission_error_m", 2e-6, "m", "Amplitude of the static transmission error e(t) "
        "(first mesh harmonic).", "operating", 0.0, 1e-3, live=True),

@@ -475,16 +475,19 @@ def test_a_run_its_configuration_does_not_describe_is_said(tmp_path, capsys):
     assert "does not describe" not in err and "steps at 0.500000 s (the configuration)" in err
 
 
-@pytest.mark.parametrize("channels", ["", "time_s,housing_acceleration_m_s2,tacho_driving"])
-def test_blocks_restart_at_a_recorded_live_change(tmp_path, capsys, channels):
+@pytest.mark.parametrize(("channels", "rate_hz"), [
+    ("", 25600.0), ("", 20000.0), ("time_s,housing_acceleration_m_s2,tacho_driving", 25600.0)])
+def test_blocks_restart_at_a_recorded_live_change(tmp_path, capsys, channels, rate_hz):
     """A recording whose load was changed live (100 -> 300 N·m at 0.6 s), of every channel or
     of the sensor's alone: monitor reads the change from /parameter_events (the operating
-    channels, where recorded, agree with it); no block spans it and the first after it starts
-    a settling time later."""
+    channels, where recorded, agree with it: at 20 kHz the change's whole-nanosecond time
+    falls after its sample, which the replay once took for the next one, an outside review);
+    no block spans it and the first after it starts a settling time later."""
     pytest.importorskip("rclpy")
     from test_operating import record_with_change
 
-    cfg = params.updated(params.defaults(), {"crack_depth_m": 1e-3, "channels": channels})
+    cfg = params.updated(params.defaults(), {"crack_depth_m": 1e-3, "channels": channels,
+                                             "sample_rate_hz": rate_hz})
     path = tmp_path / "run.mcap"
     changed_at = record_with_change(path, cfg, {"load_torque_nm": 300.0}, 31, 75)
     out = tmp_path / "out.csv"

@@ -249,6 +249,12 @@ def gear_angle(run: Run, source: str, jitter_s: float
     return angle, lost, runs[0].start > 0
 
 
+def _nearest_time(time_s: np.ndarray, t: float) -> float:
+    """The sample time of ``time_s`` (increasing) nearest to ``t``."""
+    i = int(np.clip(np.searchsorted(time_s, t), 1, time_s.size - 1))
+    return float(time_s[i - 1] if t - time_s[i - 1] < time_s[i] - t else time_s[i])
+
+
 def cut_at_condition_steps(run: Run, cfg: dict[str, Any], angle: np.ndarray, topic: str,
                            settle_s: float) -> np.ndarray:
     """``angle`` (unwrapped, so that revolutions count on) with the sample at each step of the
@@ -264,12 +270,16 @@ def cut_at_condition_steps(run: Run, cfg: dict[str, Any], angle: np.ndarray, top
     """
     from gear_vibration_sim.operating import condition_steps, condition_values
 
+    time_s = run.column("time_s")
     changes = []
     if run.path.suffix.lower() == ".mcap":
         from gear_vibration_sim.recordings.reading import read_parameter_changes
 
-        changes = read_parameter_changes(run.path, topic)
-    time_s = run.column("time_s")
+        # each change at the time of the first sample it applies to: the recording's clock
+        # holds whole nanoseconds (a change read a fraction of a nanosecond after its sample
+        # was replayed from the next one, an outside review)
+        changes = [(_nearest_time(time_s, t), v)
+                   for t, v in read_parameter_changes(run.path, topic)]
     for name, applied in zip(OPERATING_CHANNELS, condition_values(cfg, changes, time_s),
                              strict=True):
         if name in run.channels:

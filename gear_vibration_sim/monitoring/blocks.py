@@ -262,7 +262,8 @@ def monitor_signal(time_s: np.ndarray, x: np.ndarray, angle_rad: np.ndarray, tee
     (N·m per sample, optional): each block's mean load (:attr:`Block.load_torque_nm`).
     """
     time_s, x, angle_rad = (np.asarray(a, dtype=float) for a in (time_s, x, angle_rad))
-    load = np.full(time_s.shape, np.nan) if load_torque_nm is None else load_torque_nm
+    load = (np.full(time_s.shape, np.nan) if load_torque_nm is None
+            else np.asarray(load_torque_nm, dtype=float))
     if points is None:
         points = points_per_revolution(samples_per_revolution(angle_rad), teeth)
     monitor = BlockMonitor(teeth, points, revolutions, shaft_orders, settle_s)
