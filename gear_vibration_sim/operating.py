@@ -68,13 +68,15 @@ def profile_steps(profile: Profile, t0_s: float, t1_s: float, within_s: float = 
 
 
 def _stretches(cfg: Mapping[str, Any], changes: Sequence[tuple[float, Mapping[str, Any]]],
-               t1_s: float) -> Iterator[tuple[float, float, Profile, Profile]]:
+               t1_s: float, start_s: float = 0.0
+               ) -> Iterator[tuple[float, float, Profile, Profile]]:
     """(start, end, speed profile, load profile) (s, and the profiles in force) of each stretch
-    of a run of configuration ``cfg`` at time 0 with the live ``changes`` (simulated time, the
-    values set), in time order, up to ``t1_s``: a change of a :data:`profiles.PROFILE_NAMES`
-    parameter restarts both profiles at its time, as ``integrate.Stepper.apply`` does.
+    of a run of configuration ``cfg``, its profiles started at ``start_s``, with the live
+    ``changes`` (simulated time, the values set), in time order, up to ``t1_s``: a change of a
+    :data:`profiles.PROFILE_NAMES` parameter restarts both profiles at its time, as
+    ``integrate.Stepper.apply`` does.
     """
-    current, start = dict(cfg), 0.0
+    current, start = dict(cfg), float(start_s)
     for time_s, values in [*changes, (t1_s, {})]:
         restarts = any(current.get(n) != v for n, v in values.items() if n in PROFILE_NAMES)
         if restarts or time_s >= t1_s:
@@ -88,15 +90,16 @@ def _stretches(cfg: Mapping[str, Any], changes: Sequence[tuple[float, Mapping[st
 
 
 def condition_steps(cfg: Mapping[str, Any], changes: Sequence[tuple[float, Mapping[str, Any]]],
-                    t0_s: float, t1_s: float, within_s: float = 0.0) -> list[float]:
+                    t0_s: float, t1_s: float, within_s: float = 0.0, start_s: float = 0.0
+                    ) -> list[float]:
     """Times (s, increasing) in (``t0_s``, ``t1_s``) at which the speed or the load steps in a
-    run of configuration ``cfg`` at time 0 (its profiles starting then) and the live
-    ``changes`` (simulated time, the values set), in time order: every change of a
-    ``profiles.PROFILE_NAMES`` parameter and the steps of the profiles in force
-    (:func:`profile_steps`, ``within_s``).
+    run of configuration ``cfg`` (its profiles starting at ``start_s``: 0, the run's start, or
+    a file's ``recordings.layout.PROFILES_START_KEY``) and the live ``changes`` (simulated
+    time, the values set), in time order: every change of a ``profiles.PROFILE_NAMES``
+    parameter and the steps of the profiles in force (:func:`profile_steps`, ``within_s``).
     """
     steps: list[float] = []
-    for start, end, speed, load in _stretches(cfg, changes, t1_s):
+    for start, end, speed, load in _stretches(cfg, changes, t1_s, start_s):
         if t0_s < start < t1_s:
             steps.append(start)
         steps += profile_steps(speed, max(t0_s, start), end, within_s)
@@ -105,11 +108,12 @@ def condition_steps(cfg: Mapping[str, Any], changes: Sequence[tuple[float, Mappi
 
 
 def condition_values(cfg: Mapping[str, Any], changes: Sequence[tuple[float, Mapping[str, Any]]],
-                     time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                     time_s: np.ndarray, start_s: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """(speed in rpm, load in N·m) at each sample of ``time_s`` (s, increasing) of a run of
-    configuration ``cfg`` with the live ``changes``, as ``integrate.Stepper`` applies them and
-    its operating channels (``integrate.OPERATING_CHANNELS``) record them: the mean of the
-    profile in force over each sample's interval (to the next sample; the last one's as long
+    configuration ``cfg`` (its profiles started at ``start_s``) with the live ``changes``, as
+    ``integrate.Stepper`` applies them and its operating channels
+    (``integrate.OPERATING_CHANNELS``) record them: the mean of the profile in force over
+    each sample's interval (to the next sample; the last one's as long
     as the one before), a change acting from the first sample at or after it. A recorded
     channel that departs from these is a run that ``cfg`` and ``changes`` do not describe.
     """
@@ -117,7 +121,7 @@ def condition_values(cfg: Mapping[str, Any], changes: Sequence[tuple[float, Mapp
     step = time_s[-1] - time_s[-2] if time_s.size > 1 else 1.0
     edges = np.append(time_s, time_s[-1] + step)
     out = np.empty((2, time_s.size))
-    for start, end, *profiles in _stretches(cfg, changes, math.inf):
+    for start, end, *profiles in _stretches(cfg, changes, math.inf, start_s):
         lo, hi = np.searchsorted(time_s, [start, end])
         if hi > lo:
             span = edges[lo:hi + 1]

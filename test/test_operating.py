@@ -126,6 +126,51 @@ def record_with_change(path, cfg, change, at_tick, ticks):
     return changed_at
 
 
+def test_the_later_files_of_a_split_recording_replay_from_their_profiles_start(tmp_path):
+    """A recording split every 0.2 s of simulated time whose sine speed profile a live load
+    change restarted at 0.08 s: each later file's configuration and changes replay its
+    speed_rpm and load_torque_nm to round-off from the start its metadata holds
+    (recordings.layout.PROFILES_START_KEY; from time 0, an outside review found a later file
+    up to 173 rpm off, which this test checks too)."""
+    pytest.importorskip("rclpy")
+    from gear_vibration_sim.recordings.layout import PROFILES_START_KEY
+    from gear_vibration_sim.recordings.reading import (
+        read_info,
+        read_parameter_changes,
+        read_waveform,
+    )
+    from gear_vibration_sim.ros.recorder import McapRecorder
+    from gear_vibration_sim.ros.stream import SensorStream
+
+    cfg = params.updated(params.defaults(), {"speed_profile": "sine",
+                                             "speed_profile_amplitude_rpm": 300.0,
+                                             "speed_profile_period_s": 0.3})
+    stream = SensorStream(cfg, start_time_ns=1_700_000_000_000_000_000)
+    rate = cfg["publish_rate_hz"]
+    with McapRecorder(tmp_path, "gear_vibration", cfg, split_duration_s=0.2,
+                      synchronous=True) as rec:
+        for k in range(1, round(0.6 * rate) + 1):
+            if k == round(0.1 * rate):
+                change = {"load_torque_nm": 150.0}
+                stream.update(params.updated(stream.cfg, change))
+                started = stream.stepper.speed_profile.start_s
+                rec.write_parameters(change, stream.next_time_ns, started)
+            for out in stream.advance_to(k / rate):
+                rec.write(out.topic, out.message, out.time_ns)
+    assert len(rec.paths) >= 3
+    for path in rec.paths[1:]:
+        info = read_info(path)
+        channels, data = read_waveform(path)
+        time_s = data[:, channels.index("time_s")]
+        assert float(info.extra[PROFILES_START_KEY]) == started > 0.07
+        assert read_parameter_changes(path) == []
+        for start_s, agrees in ((float(info.extra[PROFILES_START_KEY]), True), (0.0, False)):
+            replayed = condition_values(info.config, [], time_s, start_s)
+            for name, values in zip(("speed_rpm", "load_torque_nm"), replayed, strict=True):
+                close = np.allclose(values, data[:, channels.index(name)], rtol=1e-9)
+                assert close == (agrees or name == "load_torque_nm"), (path.name, name)
+
+
 def test_a_recordings_live_changes_are_read_on_the_waveforms_clock(tmp_path):
     """A recording as the node writes it (SensorStream's messages, a live change recorded at
     the message time of the first sample it applies to): read_parameter_changes gives the

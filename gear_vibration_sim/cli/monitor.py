@@ -88,6 +88,9 @@ class Run:
     channels: list[str]
     data: np.ndarray
     config: dict[str, Any] | None
+    profiles_start_s: float = 0.0
+    """When the profiles of ``config`` started (s; an MCAP file's
+    ``recordings.layout.PROFILES_START_KEY``: a later file of a split recording)."""
 
     def column(self, name: str) -> np.ndarray:
         """One channel of the run by name."""
@@ -106,12 +109,14 @@ def read_run(path: Path, select: Select, topic: str = "/waveform") -> Run:
     require_suffix("RUN", path, *FORMATS)
     suffix = path.suffix.lower()
     if suffix == ".mcap":
+        from gear_vibration_sim.recordings.layout import PROFILES_START_KEY
         from gear_vibration_sim.recordings.reading import read_info, read_waveform
 
-        config: dict[str, Any] | None = dict(read_info(path).config)
+        info = read_info(path)
         channels, data = read_waveform(path, topic)
         names = list(select(channels))
-        return Run(path, names, data[:, [channels.index(n) for n in names]], config)
+        return Run(path, names, data[:, [channels.index(n) for n in names]], dict(info.config),
+                   float(info.extra.get(PROFILES_START_KEY, 0.0)))
     try:
         if suffix == ".npz":
             with np.load(path, allow_pickle=False) as f:
@@ -280,8 +285,8 @@ def cut_at_condition_steps(run: Run, cfg: dict[str, Any], angle: np.ndarray, top
         # was replayed from the next one, an outside review)
         changes = [(_nearest_time(time_s, t), v)
                    for t, v in read_parameter_changes(run.path, topic)]
-    for name, applied in zip(OPERATING_CHANNELS, condition_values(cfg, changes, time_s),
-                             strict=True):
+    replayed = condition_values(cfg, changes, time_s, run.profiles_start_s)
+    for name, applied in zip(OPERATING_CHANNELS, replayed, strict=True):
         if name in run.channels:
             recorded = run.column(name)
             off = np.abs(recorded - applied) > 1e-6 * max(1.0, float(np.max(np.abs(applied))))
@@ -297,7 +302,7 @@ def cut_at_condition_steps(run: Run, cfg: dict[str, Any], angle: np.ndarray, top
     angle = np.unwrap(angle) if np.all(np.isfinite(angle)) else angle.copy()
     live = {t for t, _ in changes}
     for step_s in condition_steps(cfg, changes, float(time_s[0]), float(time_s[-1]),
-                                  settle_s):
+                                  settle_s, run.profiles_start_s):
         angle[min(int(np.searchsorted(time_s, step_s)), angle.size - 1)] = np.nan
         print(f"gear-vibration-sim monitor: note: the speed or load steps at {step_s:.6f} s "
               f"({'a live change' if step_s in live else 'the configuration'}): no block "

@@ -24,6 +24,10 @@ CONFIG_METADATA = "gear_vibration_sim"
 ROSBAG2_METADATA = "rosbag2"
 PARAMETER_EVENTS_TOPIC = "/parameter_events"
 """Where a recording holds each live parameter change (``rcl_interfaces/msg/ParameterEvent``)."""
+PROFILES_START_KEY = "profiles_start_s"
+"""Entry of the configuration record: the simulated time (s) at which the operating profiles
+running at the file's start started (0: the run's start; later, the last live change of a
+profile parameter before the file: ``profiles.Profile.starting_at``)."""
 CHUNK_SIZE_LIMIT = 16 * 1024 * 1024
 """A chunk is also closed past this many uncompressed bytes."""
 ROS_DISTRO = "jazzy"

@@ -319,7 +319,9 @@ class GearVibrationNode(Node):
             if changes:
                 self.get_logger().info(f"applied {changes} at t = {self.stream.sim_time_s:.6f} s")
                 if self._recorder is not None:
-                    self._recorder.write_parameters(changes, self.stream.next_time_ns)
+                    self._recorder.write_parameters(
+                        changes, self.stream.next_time_ns,
+                        self.stream.stepper.speed_profile.start_s)
         if closing is not None:
             self._close_recorder(closing)
 
@@ -452,7 +454,8 @@ class GearVibrationNode(Node):
         cfg = self.cfg if cfg is None else cfg
         recorder = McapRecorder(cfg["record_path"], self.get_fully_qualified_name(), cfg,
                                 split_size_mb=cfg["record_split_size_mb"],
-                                split_duration_s=cfg["record_split_duration_s"])
+                                split_duration_s=cfg["record_split_duration_s"],
+                                profiles_start_s=self.stream.stepper.speed_profile.start_s)
         try:
             recorder.open(TOPICS.values())
         except RecorderError as exc:

@@ -49,6 +49,7 @@ from gear_vibration_sim.recordings.layout import (
     OFFERED_QOS,
     PARAMETER_EVENTS_TOPIC,
     PROFILE,
+    PROFILES_START_KEY,
     ROSBAG2_METADATA,
     config_metadata,
     qos_yaml,
@@ -93,6 +94,11 @@ class McapRecorder:
     ``split_duration_s`` (simulated s) start a new file of the series; 0 = never. ``path``: one
     explicit file instead (no splitting, used by the CLI), ``final_name`` the name it will have
     (the CLI writes a temporary file and renames it). ``label``: extra metadata entries.
+    ``profiles_start_s``: the simulated time (s) at which the operating profiles running at
+    the start started (``integrate.Stepper``: 0, or the last live change of a profile
+    parameter before the recording began); a file of the series that starts later holds, as
+    the metadata entry :data:`PROFILES_START_KEY`, that of the last change before it, so its
+    configuration's profiles can be replayed (``operating.condition_values``).
 
     The caller's thread only serialises (:meth:`write`, tens of µs); a writer thread of the
     recorder builds the MCAP records, compresses and fsyncs the chunks, so a slow disk never
@@ -109,8 +115,10 @@ class McapRecorder:
     def __init__(self, folder: str | Path, node_name: str, config: Mapping[str, Any], *,
                  split_size_mb: float = 0.0, split_duration_s: float = 0.0,
                  path: str | Path | None = None, final_name: str | None = None,
-                 label: Mapping[str, str] | None = None, synchronous: bool = False) -> None:
+                 label: Mapping[str, str] | None = None, synchronous: bool = False,
+                 profiles_start_s: float = 0.0) -> None:
         self.folder = Path(folder)
+        self.profiles_start_s = float(profiles_start_s)
         self.synchronous = synchronous
         self.node_fqn = node_name if node_name.startswith("/") else "/" + node_name
         self.base_name = node_name.strip("/").replace("/", "_")
@@ -214,10 +222,12 @@ class McapRecorder:
             return
         self._put(item)
 
-    def write_parameters(self, changed: Mapping[str, Any], time_ns: int) -> None:
+    def write_parameters(self, changed: Mapping[str, Any], time_ns: int,
+                         profiles_start_s: float | None = None) -> None:
         """Record a live parameter change (values after it applied) as a ``ParameterEvent`` on
         ``/parameter_events`` at simulated time ``time_ns``; the configuration record of later
-        files of the series holds the new values.
+        files of the series holds the new values, and ``profiles_start_s`` (s, the running
+        profiles' start after the change: the stepper's; None: unchanged).
         """
         if not self.active:
             return
@@ -229,7 +239,7 @@ class McapRecorder:
         except Exception as exc:
             self.error = self.error or RecorderError(self.path, exc)
             return
-        self._put(("config", dict(changed)))
+        self._put(("config", dict(changed), profiles_start_s))
         self.write(PARAMETER_EVENTS_TOPIC, event, time_ns)
 
     def _put(self, item: tuple[Any, ...]) -> None:
@@ -256,6 +266,8 @@ class McapRecorder:
                 pass                       # failed: drain until close
             elif item[0] == "config":
                 self.config.update(item[1])
+                if item[2] is not None:
+                    self.profiles_start_s = float(item[2])
             else:
                 self._write(*item[1:])
         except Exception as exc:
@@ -292,7 +304,8 @@ class McapRecorder:
             self._writer = Writer(self._stream, chunk_size=CHUNK_SIZE_LIMIT,
                                   compression=CompressionType.ZSTD)
             self._writer.start(profile=PROFILE, library=LIBRARY)
-            self._writer.add_metadata(CONFIG_METADATA, config_metadata(self.config, self.label))
+            extra = {**self.label, PROFILES_START_KEY: repr(self.profiles_start_s)}
+            self._writer.add_metadata(CONFIG_METADATA, config_metadata(self.config, extra))
             self._durable()
         except BaseException:   # e.g. the disk is full: leave no empty or half-header file
             self._writer = None
