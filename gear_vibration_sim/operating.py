@@ -10,8 +10,9 @@ MCAP recording, every live parameter change at the simulated time it applied
 ``integrate.Stepper`` applies them: a change of ``speed_rpm``, ``load_torque_nm`` or a
 profile parameter restarts both profiles at its time (``profiles.Profile.starting_at``), so
 the quantities may jump there; between changes a ``steps`` profile jumps at its knots, and a
-``ramp`` or ``file`` segment that changes the value faster than the system settles acts as a
-step.
+change of a ``ramp`` or ``file`` profile faster than the system settles acts as a step
+(:func:`profile_steps`, a two-window change detector). :func:`condition_values` replays the
+values themselves, as the stepper's operating channels record them.
 """
 
 from __future__ import annotations
@@ -25,45 +26,90 @@ import numpy as np
 from gear_vibration_sim.profiles import PROFILE_NAMES, Profile, load_profile, speed_profile
 
 STEP_SHARE = 0.01
-"""Smallest change of a ``ramp`` or ``file`` segment, as a share of the profile's largest
-value, that :func:`profile_steps` takes for a step: a noisy file's wiggles (0.2 N·m on
-100 N·m) can be fast and, by chance, one-way over a settling time; the load steps whose
+"""The least change of a ``ramp`` or ``file`` profile's mean over a settling time, as a share of
+the profile's largest value, that :func:`profile_steps` takes for a step: the load steps whose
 transient spoiled NA4's ensemble were tens of percent."""
+
+CONFIRM_WINDOWS = 3
+"""A change must also move the mean over this many settling times, the same way and by at most
+twice as much (:func:`profile_steps`): a ripple does not move it (its means over long windows
+hold), a slope moves it three times as much (a ramp is a step when it completes within about
+two settling times), a step as much."""
+
+GRID_PER_WINDOW = 16
+"""Points per settling time at which :func:`profile_steps` evaluates the means."""
+
+
+def _window_difference(profile: Profile, t_s: np.ndarray, window_s: float) -> np.ndarray:
+    """Mean of ``profile`` over (t, t + window) less its mean over (t − window, t), at each
+    ``t_s`` (exact: ``Profile.integral``).
+    """
+    integral = profile.integral
+    return (integral(t_s + window_s) - 2 * integral(t_s) + integral(t_s - window_s)) / window_s
 
 
 def profile_steps(profile: Profile, t0_s: float, t1_s: float, within_s: float = 0.0
                   ) -> list[float]:
     """Times (s) in (``t0_s``, ``t1_s``) at which ``profile`` steps: the knots of a ``steps``
-    profile where its value changes, and both ends of a ``ramp`` or ``file`` segment fast
-    enough that its change, spread over ``within_s`` (s), matches what the profile moves in
-    all (its total variation) from ``within_s`` before the segment to ``within_s`` after it,
-    and the profile moves on the whole one way there, mostly by that segment (its net change
-    at least half that variation, and at most twice the segment's; the change at least
-    :data:`STEP_SHARE` of the profile's largest value): a change faster than the
-    system settles excites it as a step does, whereas a
-    file sampled finely along a slow curve has short segments that each change little of
-    what their neighbours move, and a noisy file's wiggles, each as fast, go back and forth.
-    A sine is no step. Array work, no loop over the knots.
+    profile where its value changes, and where a ``ramp`` or ``file`` profile changes faster
+    than the system settles (``within_s``, s): the start and the end of each such change.
+
+    A two-window change detector: where the profile's mean over the settling time after a
+    time differs from its mean over the settling time before it by :data:`STEP_SHARE` of its
+    largest value or more, and its means over :data:`CONFIRM_WINDOWS` settling times differ
+    the same way, by as much and by at most twice as much, its operating condition has
+    changed within about a settling time. The means
+    average a measured trace's noise and quantisation away however dense its rows (0.5 N·m of
+    noise on 0.1 ms rows moves a 59 ms mean by 0.03 N·m), and a ripple's away over the long
+    windows. Over each such stretch (the means evaluated :data:`GRID_PER_WINDOW` times per
+    settling time), the change runs from where the profile, averaged over a grid interval,
+    leaves the level it had at the stretch's start by half the share (out to the last knot
+    before the interval before, or later to the last knot still at that level) to its
+    counterpart at the end: a jump between two rows is found at those rows, a dense ramp
+    within half the share of its ends, never inside the change by more. A pulse is two
+    changes, a staircase within a settling time one; a ramp completed within about two
+    settling times is one, a slower ramp, a slow curve and a sine none. ``within_s`` = 0:
+    none.
     """
     if profile.kind in ("constant", "sine"):
         return []
     times = profile.start_s + np.asarray(profile.times, dtype=float)
-    change = np.abs(np.diff(np.asarray(profile.values, dtype=float)))
-    a, b = times[:-1], times[1:]
+    values = np.asarray(profile.values, dtype=float)
     if profile.kind == "steps":
-        steps = b[change > 0]
-    else:
-        # the variation within the window exactly: the cumulative variation of a
-        # piecewise-linear curve is piecewise linear too (whole segments reaching into the
-        # window overstated it: a slow ramp after a 30 ms jump hid the jump, outside review)
-        moved = np.concatenate(([0.0], np.cumsum(change)))
-        variation = (np.interp(b + within_s, times, moved)
-                     - np.interp(a - within_s, times, moved))
-        net = np.abs(profile.value(b + within_s) - profile.value(a - within_s))
-        fast = ((change >= STEP_SHARE * float(np.max(np.abs(profile.values))))
-                & (change * within_s >= variation * (b - a))
-                & (2 * net >= variation) & (2 * change >= net))
-        steps = np.concatenate((a[fast], b[fast]))
+        steps = times[1:][np.diff(values) != 0]
+        return sorted({float(t) for t in steps if t0_s < t < t1_s})
+    if within_s <= 0.0 or times.size < 2:
+        return []
+    share = STEP_SHARE * float(np.max(np.abs(values)))
+    step_s = within_s / GRID_PER_WINDOW
+    grid = np.arange(times[0] - within_s, times[-1] + within_s + step_s, step_s)
+    short = _window_difference(profile, grid, within_s)
+    long = _window_difference(profile, grid, CONFIRM_WINDOWS * within_s)
+    flagged = ((np.abs(short) >= share) & (np.abs(long) >= share) & (short * long > 0)
+               & (np.abs(long) <= 2 * np.abs(short)))
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], flagged.astype(np.int8), [0]))))
+    level = (profile.integral(grid + step_s / 2) - profile.integral(grid - step_s / 2)) / step_s
+    steps = []
+    for lo, hi in zip(edges[::2], edges[1::2] - 1, strict=True):
+        span = level[lo:hi + 1]
+        left = np.flatnonzero(np.abs(span - span[0]) > share / 2)
+        right = np.flatnonzero(np.abs(span - span[-1]) > share / 2)
+        if left.size == 0 or right.size == 0:
+            continue
+        # out to the knots: the later of the last knot before the interval before the one
+        # where the mean left the level (the change may have begun within it, by less) and
+        # the last knot before that still at the level (a jump between two rows is found at
+        # them); the earlier of their counterparts at the end
+        leaves, settles = grid[lo + left[0]], grid[lo + right[-1]]
+        first = int(np.searchsorted(times, leaves - 1.5 * step_s, "right")) - 1
+        before = int(np.searchsorted(times, leaves + step_s / 2, "right"))
+        held = np.flatnonzero(np.abs(values[:before] - span[0]) <= share / 2)
+        last = int(np.searchsorted(times, settles + 1.5 * step_s))
+        after = int(np.searchsorted(times, settles - step_s / 2))
+        reached = np.flatnonzero(np.abs(values[after:] - span[-1]) <= share / 2)
+        steps.append(times[max(first, held[-1] if held.size else 0, 0)])
+        steps.append(times[min(last, after + reached[0] if reached.size else last,
+                               times.size - 1)])
     return sorted({float(t) for t in steps if t0_s < t < t1_s})
 
 

@@ -14,7 +14,7 @@ import pytest
 from gear_vibration_sim import params
 from gear_vibration_sim.integrate import CHANNELS, Stepper
 from gear_vibration_sim.operating import condition_steps, condition_values, profile_steps
-from gear_vibration_sim.profiles import speed_profile
+from gear_vibration_sim.profiles import Profile, speed_profile
 
 CFG = params.updated(params.defaults(), {
     "speed_profile": "steps", "speed_profile_steps": "1:600,3:1500",
@@ -220,20 +220,64 @@ def test_a_ramp_or_file_segment_faster_than_the_settling_is_a_step(tmp_path):
         assert condition_steps(cfg, [], 0.0, 3.0, within_s=0.059) == pytest.approx([1.0, 1.01])
 
 
-def test_a_noisy_load_file_has_no_steps_but_its_jump_is_one(tmp_path):
-    """A 100 +- 20 N·m sine over 10 s with 0.2 N·m of noise, sampled every 1 or 10 ms: its
-    wiggles are fast but go back and forth, no step (an outside review: 11132 and 812 were);
-    a 30 N·m jump over one segment of it is a step."""
+def file_steps(times, values, within_s=0.059):
+    """profile_steps of a load file profile of these rows (as read from its CSV)."""
+    profile = Profile("load_torque_nm", "file", 100.0, "N*m", times=tuple(map(float, times)),
+                      values=tuple(map(float, values)))
+    return profile_steps(profile, 0.0, float(times[-1]), within_s)
+
+
+def test_a_noisy_load_file_has_no_steps_but_its_jump_is_one():
+    """A 100 +- 20 N·m sine over 10 s with 0.2 N·m of noise, sampled every 10, 1 or 0.1 ms:
+    its wiggles are fast but average out over a settling time, no step (an outside review:
+    11132 and 812 were); a 30 N·m jump over one row of it is a step, never found inside it
+    and found at most a quarter settling time outside it (the sine moves the levels). So is
+    a 200 N·m step in 100 N·m with noise up to 0.5 N·m, however dense the rows (an outside
+    review: 0.2 N·m on 0.1 ms rows hid it)."""
     rng = np.random.default_rng(0)
-    for dt in (0.001, 0.01):
-        times = np.arange(0.0, 60.0, dt)
+    for dt, duration in ((0.01, 60.0), (0.001, 60.0), (0.0001, 12.0)):
+        times = np.arange(0.0, duration, dt)
         values = 100 + 20 * np.sin(2 * np.pi * times / 10) + rng.normal(0.0, 0.2, times.size)
         for jump in (0.0, 30.0):
-            noisy = tmp_path / f"noisy{dt}{jump}.csv"
-            shifted = values + np.where(times >= 30.0, jump, 0.0)
-            noisy.write_text("time_s,load_torque_nm\n" + "".join(
-                f"{t:.3f},{v:.6f}\n" for t, v in zip(times, shifted, strict=True)))
-            cfg = params.updated(params.defaults(), {"load_profile": "file",
-                                                     "load_profile_file": str(noisy)})
-            got = condition_steps(cfg, [], 0.0, 60.0, within_s=0.059)
-            assert got == ([] if jump == 0 else pytest.approx([30.0 - dt, 30.0]))
+            got = file_steps(times, values + np.where(times >= duration / 2, jump, 0.0))
+            if jump == 0:
+                assert got == []
+            else:     # never inside the jump, at most 1.5 grid intervals and a level's
+                assert len(got) == 2      # half share (along the sine) outside it
+                assert duration / 2 - 0.059 / 4 <= got[0] <= duration / 2 - dt + 1e-9
+                assert duration / 2 - 1e-9 <= got[1] <= duration / 2 + 0.059 / 4
+        flat = 100 + rng.normal(0.0, 0.5, times.size) + np.where(times >= 5.0, 200.0, 0.0)
+        assert len(file_steps(times, flat)) == 2
+
+
+def test_a_file_gives_the_steps_of_its_shape_however_dense_its_rows():
+    """On rows every 0.1 ms: a 30 ms ramp of 200 N·m is one step (each row's change, 0.07 % of
+    the scale, is small: the change counts); a 10 ms pulse of 100 N·m two, its way back one
+    too (an outside review: a rule wanting the profile to move one way missed it, and equal
+    steps 20 ms apart); a staircase of 100 N·m every 20 ms, within a settling time, one
+    change; a pulse of 1.5 % two, of 0.9 % none; a 0.5 s ramp is slower than the settling.
+    A ripple of 5 N·m at 25 Hz and of 6 N·m at 50 Hz on 300 N·m is none, nor a slow ramp
+    read by a 1 N·m ADC (an outside review of a play-based rule: a step every half cycle,
+    and at every level)."""
+    t = np.arange(0.0, 3.0, 1e-4)
+
+    def shape(*knots):
+        k = np.array(knots)
+        return file_steps(t, np.interp(t, k[:, 0], k[:, 1]))
+
+    ramp = shape((0, 100), (1, 100), (1.03, 300), (3, 300))    # found once past the play's
+    assert ramp == pytest.approx([1.0, 1.03], abs=1.5 / (200 / 0.03) + 1e-4)   # half width
+    pulse = shape((0, 100), (1, 100), (1.001, 200), (1.01, 200), (1.011, 100), (3, 100))
+    assert len(pulse) == 4 and pulse[:2] == pytest.approx([1.0, 1.001], abs=1.5e-4)
+    assert 1.01 - 0.059 * 1.5 / 16 - 1e-4 <= pulse[2] <= 1.01 and pulse[3] >= 1.011 - 1e-9
+    stairs = shape((0, 100), (1, 100), (1.001, 200), (1.02, 200), (1.021, 300), (1.04, 300),
+                   (1.041, 400), (3, 400))
+    assert stairs == pytest.approx([1.0, 1.041], abs=1.5e-4)      # within 59 ms: one change
+    for size, found in ((1.5, 4), (0.9, 0)):
+        assert len(shape((0, 100), (1, 100), (1.001, 100 + size), (2, 100 + size),
+                         (2.001, 100), (3, 100))) == found
+    assert shape((0, 100), (1, 100), (1.5, 300), (3, 300)) == []
+    for hz, amplitude in ((25, 5.0), (50, 6.0)):
+        assert file_steps(t, 300 + amplitude * np.sin(2 * np.pi * hz * t)) == []
+    slow = np.arange(0.0, 60.0, 1e-3)
+    assert file_steps(slow, np.round(50 + 50 * slow / 60)) == []
