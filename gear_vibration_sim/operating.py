@@ -48,6 +48,26 @@ def _window_difference(profile: Profile, t_s: np.ndarray, window_s: float) -> np
     return (integral(t_s + window_s) - 2 * integral(t_s) + integral(t_s - window_s)) / window_s
 
 
+def _isolated(flags: np.ndarray, window: int) -> np.ndarray:
+    """The runs of ``flags`` (one per grid point, ``window`` points per settling time) that
+    last at most two settling times and have at most one other run within
+    :data:`CONFIRM_WINDOWS` settling times of them: a pulse's two edges, which the long
+    windows average away (its height times its length over three settling times), where a
+    ripple's half cycles come one after another and a slope's run lasts.
+    """
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], flags.astype(np.int8), [0]))))
+    starts, stops = edges[::2], edges[1::2]
+    reach = CONFIRM_WINDOWS * window
+    # the runs reaching into (start - reach, stop + reach), this one included
+    near = np.searchsorted(starts, stops + reach) - np.searchsorted(stops, starts - reach,
+                                                                    "right")
+    keep = (stops - starts <= 2 * window) & (near <= 2)
+    out = np.zeros(flags.size, dtype=bool)
+    for start, stop in zip(starts[keep], stops[keep], strict=True):
+        out[start:stop] = True
+    return out
+
+
 def profile_steps(profile: Profile, t0_s: float, t1_s: float, within_s: float = 0.0
                   ) -> list[float]:
     """Times (s) in (``t0_s``, ``t1_s``) at which ``profile`` steps: the knots of a ``steps``
@@ -57,19 +77,21 @@ def profile_steps(profile: Profile, t0_s: float, t1_s: float, within_s: float = 
     A two-window change detector: where the profile's mean over the settling time after a
     time differs from its mean over the settling time before it by :data:`STEP_SHARE` of its
     largest value or more, and its means over :data:`CONFIRM_WINDOWS` settling times differ
-    the same way, by as much and by at most twice as much, its operating condition has
-    changed within about a settling time. The means
-    average a measured trace's noise and quantisation away however dense its rows (0.5 N·m of
-    noise on 0.1 ms rows moves a 59 ms mean by 0.03 N·m), and a ripple's away over the long
+    the same way, by the share or more and by at most twice as much, its operating condition
+    has changed within about a settling time. The means average a measured trace's noise and
+    quantisation away however dense its rows (0.5 N·m of noise on 0.1 ms rows: the two-window
+    difference has a standard deviation of 0.03 N·m), and a ripple's away over the long
     windows. Over each such stretch (the means evaluated :data:`GRID_PER_WINDOW` times per
     settling time), the change runs from where the profile, averaged over a grid interval,
     leaves the level it had at the stretch's start by half the share (out to the last knot
     before the interval before, or later to the last knot still at that level) to its
-    counterpart at the end: a jump between two rows is found at those rows, a dense ramp
-    within half the share of its ends, never inside the change by more. A pulse is two
-    changes, a staircase within a settling time one; a ramp completed within about two
-    settling times is one, a slower ramp, a slow curve and a sine none. ``within_s`` = 0:
-    none.
+    counterpart at the end: a jump between two rows is found at those rows, a dense ramp of
+    up to a settling time within half the share of its ends (a longer one's ends fall inside
+    it: docs/monitoring.md, "Limits"). A pulse is two changes (a short one, which the long
+    means average away, when its edges are :func:`_isolated`), a staircase within a settling
+    time one; a ramp completed within about two settling times is one, a slower ramp, a slow
+    curve and a sine none. ``within_s`` = 0: none. The means are evaluated only as far
+    around (``t0_s``, ``t1_s``) as they reach.
     """
     if profile.kind in ("constant", "sine"):
         return []
@@ -82,34 +104,39 @@ def profile_steps(profile: Profile, t0_s: float, t1_s: float, within_s: float = 
         return []
     share = STEP_SHARE * float(np.max(np.abs(values)))
     step_s = within_s / GRID_PER_WINDOW
-    grid = np.arange(times[0] - within_s, times[-1] + within_s + step_s, step_s)
+    reach = (CONFIRM_WINDOWS + 1) * within_s         # what decides a change inside (t0, t1)
+    lo_s, hi_s = max(times[0], t0_s - reach) - within_s, min(times[-1], t1_s + reach) + within_s
+    if hi_s <= lo_s:
+        return []
+    grid = np.arange(lo_s, hi_s + step_s, step_s)
     short = _window_difference(profile, grid, within_s)
     long = _window_difference(profile, grid, CONFIRM_WINDOWS * within_s)
     flagged = ((np.abs(short) >= share) & (np.abs(long) >= share) & (short * long > 0)
                & (np.abs(long) <= 2 * np.abs(short)))
+    flagged |= _isolated(np.abs(short) >= share, GRID_PER_WINDOW)
     edges = np.flatnonzero(np.diff(np.concatenate(([0], flagged.astype(np.int8), [0]))))
     level = (profile.integral(grid + step_s / 2) - profile.integral(grid - step_s / 2)) / step_s
     steps = []
     for lo, hi in zip(edges[::2], edges[1::2] - 1, strict=True):
-        span = level[lo:hi + 1]
+        outer = slice(lo, hi + 1)
+        span = level[outer]
         left = np.flatnonzero(np.abs(span - span[0]) > share / 2)
         right = np.flatnonzero(np.abs(span - span[-1]) > share / 2)
         if left.size == 0 or right.size == 0:
             continue
         # out to the knots: the later of the last knot before the interval before the one
         # where the mean left the level (the change may have begun within it, by less) and
-        # the last knot before that still at the level (a jump between two rows is found at
+        # the last knot up to there still at the level (a jump between two rows is found at
         # them); the earlier of their counterparts at the end
-        leaves, settles = grid[lo + left[0]], grid[lo + right[-1]]
-        first = int(np.searchsorted(times, leaves - 1.5 * step_s, "right")) - 1
+        leaves, settles = grid[outer.start + left[0]], grid[outer.start + right[-1]]
+        first = max(int(np.searchsorted(times, leaves - 1.5 * step_s, "right")) - 1, 0)
         before = int(np.searchsorted(times, leaves + step_s / 2, "right"))
-        held = np.flatnonzero(np.abs(values[:before] - span[0]) <= share / 2)
-        last = int(np.searchsorted(times, settles + 1.5 * step_s))
+        held = np.flatnonzero(np.abs(values[first:before] - span[0]) <= share / 2)
+        last = min(int(np.searchsorted(times, settles + 1.5 * step_s)), times.size - 1)
         after = int(np.searchsorted(times, settles - step_s / 2))
-        reached = np.flatnonzero(np.abs(values[after:] - span[-1]) <= share / 2)
-        steps.append(times[max(first, held[-1] if held.size else 0, 0)])
-        steps.append(times[min(last, after + reached[0] if reached.size else last,
-                               times.size - 1)])
+        reached = np.flatnonzero(np.abs(values[after:last + 1] - span[-1]) <= share / 2)
+        steps.append(times[first + held[-1] if held.size else first])
+        steps.append(times[after + reached[0] if reached.size else last])
     return sorted({float(t) for t in steps if t0_s < t < t1_s})
 
 

@@ -279,5 +279,14 @@ def test_a_file_gives_the_steps_of_its_shape_however_dense_its_rows():
     assert shape((0, 100), (1, 100), (1.5, 300), (3, 300)) == []
     for hz, amplitude in ((25, 5.0), (50, 6.0)):
         assert file_steps(t, 300 + amplitude * np.sin(2 * np.pi * hz * t)) == []
+    # a 10 ms pulse of 10 % on 300 N·m, which the three-settling-time means average away (an
+    # outside review: a cracked gear's NA4 read 18 over one, and 5.5-6.3 after it)
+    short = shape((0, 300), (1, 300), (1.0005, 330), (1.0105, 330), (1.011, 300), (3, 300))
+    assert short == pytest.approx([1.0, 1.0005, 1.0105, 1.011], abs=5e-4)   # to its edges
+    # the same steps whatever part of the file is asked for
+    both = shape((0, 100), (1, 100), (1.001, 200), (2, 200), (2.001, 100), (3, 100))
+    profile = Profile("load_torque_nm", "file", 100.0, "N*m", times=(0.0, 1.0, 1.001, 2.0,
+                      2.001, 3.0), values=(100.0, 100.0, 200.0, 200.0, 100.0, 100.0))
+    assert profile_steps(profile, 1.5, 3.0, 0.059) == pytest.approx(both[2:])
     slow = np.arange(0.0, 60.0, 1e-3)
     assert file_steps(slow, np.round(50 + 50 * slow / 60)) == []
