@@ -48,6 +48,12 @@ def _window_difference(profile: Profile, t_s: np.ndarray, window_s: float) -> np
     return (integral(t_s + window_s) - 2 * integral(t_s) + integral(t_s - window_s)) / window_s
 
 
+def _runs(flags: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(starts, stops) of the runs of True in ``flags``: run k is ``flags[starts[k]:stops[k]]``."""
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], flags.astype(np.int8), [0]))))
+    return edges[::2], edges[1::2]
+
+
 def _isolated(flags: np.ndarray, window: int) -> np.ndarray:
     """The runs of ``flags`` (one per grid point, ``window`` points per settling time) that
     last at most two settling times and have at most one other run within
@@ -55,8 +61,7 @@ def _isolated(flags: np.ndarray, window: int) -> np.ndarray:
     windows average away (its height times its length over three settling times), where a
     ripple's half cycles come one after another and a slope's run lasts.
     """
-    edges = np.flatnonzero(np.diff(np.concatenate(([0], flags.astype(np.int8), [0]))))
-    starts, stops = edges[::2], edges[1::2]
+    starts, stops = _runs(flags)
     reach = CONFIRM_WINDOWS * window
     # the runs reaching into (start - reach, stop + reach), this one included
     near = np.searchsorted(starts, stops + reach) - np.searchsorted(stops, starts - reach,
@@ -114,12 +119,10 @@ def profile_steps(profile: Profile, t0_s: float, t1_s: float, within_s: float = 
     flagged = ((np.abs(short) >= share) & (np.abs(long) >= share) & (short * long > 0)
                & (np.abs(long) <= 2 * np.abs(short)))
     flagged |= _isolated(np.abs(short) >= share, GRID_PER_WINDOW)
-    edges = np.flatnonzero(np.diff(np.concatenate(([0], flagged.astype(np.int8), [0]))))
     level = (profile.integral(grid + step_s / 2) - profile.integral(grid - step_s / 2)) / step_s
     steps = []
-    for lo, hi in zip(edges[::2], edges[1::2] - 1, strict=True):
-        outer = slice(lo, hi + 1)
-        span = level[outer]
+    for lo, stop in zip(*_runs(flagged), strict=True):
+        span = level[lo:stop]
         left = np.flatnonzero(np.abs(span - span[0]) > share / 2)
         right = np.flatnonzero(np.abs(span - span[-1]) > share / 2)
         if left.size == 0 or right.size == 0:
@@ -128,7 +131,7 @@ def profile_steps(profile: Profile, t0_s: float, t1_s: float, within_s: float = 
         # where the mean left the level (the change may have begun within it, by less) and
         # the last knot up to there still at the level (a jump between two rows is found at
         # them); the earlier of their counterparts at the end
-        leaves, settles = grid[outer.start + left[0]], grid[outer.start + right[-1]]
+        leaves, settles = grid[lo + left[0]], grid[lo + right[-1]]
         first = max(int(np.searchsorted(times, leaves - 1.5 * step_s, "right")) - 1, 0)
         before = int(np.searchsorted(times, leaves + step_s / 2, "right"))
         held = np.flatnonzero(np.abs(values[first:before] - span[0]) <= share / 2)
