@@ -59,7 +59,7 @@ import yaml
 
 from gear_vibration_sim import faults, params
 from gear_vibration_sim.cli.common import atomic_output
-from gear_vibration_sim.errors import ParameterError
+from gear_vibration_sim.errors import GearVibrationError, ParameterError
 
 FORMATS = ("mcap", "parquet")
 """``mcap``: one MCAP file per run; ``parquet``: the MCAP file and a Parquet table of the
@@ -537,11 +537,18 @@ def manifest_row(spec: Spec, run: Run, result: Mapping[str, Any]) -> dict[str, A
     return row
 
 
+def _manifest_table(folder: str | Path) -> tuple[list[str], list[dict[str, str]]]:
+    """The columns and rows of ``folder/manifest.csv`` (``FileNotFoundError`` if none)."""
+    with open(Path(folder) / MANIFEST, newline="", encoding="utf-8") as f:
+        reader = csv.DictReader(f)
+        rows = list(reader)
+        return list(reader.fieldnames or []), rows
+
+
 def read_manifest(folder: str | Path) -> dict[str, dict[str, str]]:
     """The rows of ``folder/manifest.csv`` by run id (empty if there is none)."""
     try:
-        with open(Path(folder) / MANIFEST, newline="", encoding="utf-8") as f:
-            return {row["run_id"]: row for row in csv.DictReader(f)}
+        return {row["run_id"]: row for row in _manifest_table(folder)[1]}
     except FileNotFoundError:
         return {}
 
@@ -585,19 +592,56 @@ def remove_partials(folder: str | Path, runs: list[Run], fmt: str) -> int:
     return len(partials)
 
 
+def file_mismatch(folder: str | Path, row: Mapping[str, str], kind: str, name: str
+                  ) -> str | None:
+    """Why the file ``name`` (relative to ``folder``) is not the run's file of ``kind`` that
+    the manifest ``row`` lists with its size and SHA-256 (None: it is).
+    """
+    path = Path(folder) / name
+    if row.get(f"{kind}_file") != name:
+        return f"the manifest lists {row.get(f'{kind}_file')!r} as its {kind} file, not {name!r}"
+    if not path.is_file():
+        return f"{name} does not exist"
+    if str(path.stat().st_size) != row.get(f"{kind}_bytes"):
+        return (f"{name} holds {path.stat().st_size} bytes, the manifest says "
+                f"{row.get(f'{kind}_bytes')}")
+    if sha256(path) != row.get(f"{kind}_sha256"):
+        return f"{name}'s SHA-256 is not the manifest's: the file changed since the run wrote it"
+    return None
+
+
 def is_finished(folder: str | Path, row: Mapping[str, str] | None, run: Run, fmt: str) -> bool:
     """True if the manifest ``row`` says ``ok`` and every file of the run exists with the
     recorded size and SHA-256 (a partial or changed file is not finished).
     """
     if row is None or row.get("status") != "ok":
         return False
-    for kind, name in file_names(run, fmt).items():
-        path = Path(folder) / name
-        if (row.get(f"{kind}_file") != name or not path.is_file()
-                or str(path.stat().st_size) != row.get(f"{kind}_bytes")
-                or sha256(path) != row.get(f"{kind}_sha256")):
-            return False
-    return True
+    return all(file_mismatch(folder, row, kind, name) is None
+               for kind, name in file_names(run, fmt).items())
+
+
+def label_columns(columns: list[str]) -> list[str]:
+    """The columns of a manifest (:func:`manifest_columns`) that label its runs: the varied
+    factors and the fault labels, every column but :data:`RESERVED_COLUMNS`.
+    """
+    return [c for c in columns if c not in RESERVED_COLUMNS]
+
+
+def recorded_runs(folder: str | Path) -> tuple[list[str], list[dict[str, str]]]:
+    """The columns and the rows (in run order) of the manifest of the dataset in ``folder``, as
+    :func:`execute` wrote it; raises :class:`GearVibrationError` if it has none.
+    """
+    try:
+        columns, rows = _manifest_table(folder)
+    except FileNotFoundError:
+        raise GearVibrationError(f"{folder} is a folder without {MANIFEST}: not a dataset as "
+                                 "'gear-vibration-sim dataset' writes it") from None
+    missing = [c for c in ("run_id", "status", "mcap_file") if c not in columns]
+    if missing:
+        raise GearVibrationError(f"{Path(folder) / MANIFEST} has no column "
+                                 f"{', '.join(missing)}: not a manifest "
+                                 "as 'gear-vibration-sim dataset' writes it")
+    return columns, rows
 
 
 # --- one run (executed on a worker) ---------------------------------------------------------------

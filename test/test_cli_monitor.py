@@ -19,7 +19,7 @@ import pytest
 from gear_vibration_sim import params
 from gear_vibration_sim.cli import main
 from gear_vibration_sim.integrate import settling_time_s
-from gear_vibration_sim.monitoring import NAMES
+from gear_vibration_sim.monitoring import FIELDS, NAMES
 from gear_vibration_sim.monitoring.synthetic import gear_signal, tacho_signal
 
 FS, DRIVING_HZ = 25600.0, 25.0
@@ -679,3 +679,95 @@ def test_monitor_of_a_run_from_rest_starts_after_the_start_up_and_keeps_na4_gaus
     assert len(a["na4"]) >= 4 and np.all(np.abs(a["na4"] - 3.0) < 0.7), a["na4"]
     np.testing.assert_allclose(a["na4"], a["fm4"], rtol=0.25)
     assert np.all(np.abs(b["na4"] - 3.0) < 0.7), b["na4"]
+
+
+# --- a dataset's folder ---------------------------------------------------------------------
+
+def _dataset(folder: Path, duration_s: float = 0.3):
+    """A dataset of a healthy and a cracked driving gear (perfect teeth), executed here one
+    run after the other (``datasets.run_task``, what a worker runs), with its manifest."""
+    from gear_vibration_sim import datasets
+
+    spec = datasets.parse_spec({
+        "duration_s": duration_s,
+        "factors": {"fault": {"cases": {"healthy": {},
+                                        "crack": {"crack_depth_m": 2e-3, "crack_tooth": 3}}}}})
+    rows = {run.run_id: datasets.manifest_row(
+        spec, run, datasets.run_task(str(folder), run, spec.duration_s, spec.format))
+        for run in spec.runs}
+    datasets.write_manifest(folder, spec, rows)
+    return spec
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("dataset")
+    return folder, _dataset(folder)
+
+
+def _rows(path: Path) -> list[dict[str, str]]:
+    import csv
+
+    with open(path, newline="", encoding="utf-8") as f:
+        return list(csv.DictReader(f))
+
+
+def test_a_datasets_folder_is_one_table_of_each_runs_blocks_labelled(dataset, tmp_path):
+    """Each run's rows are the blocks 'monitor' gives its MCAP file alone, under its id and the
+    manifest's labels; the cracked gear's FM4 stands far above the healthy one's (with perfect
+    teeth the healthy residual is the integration's residue, docs/faults.md "Signatures")."""
+    from gear_vibration_sim import datasets
+
+    folder, spec = dataset
+    out = tmp_path / "all.csv"
+    options = ["--gear", "driving", "--revolutions", "2"]
+    assert main(["monitor", str(folder), *options, "--out", str(out)]) == 0
+    rows = _rows(out)
+    header = out.read_text().splitlines()[0].split(",")
+    labels = datasets.manifest_columns(spec)[len(datasets.result_columns(spec)) + 1:]
+    assert header == ["run_id", *labels, *FIELDS]
+    assert labels[0] == "fault" and "fault.kind" in labels and "fault.crack_depth_m" in labels
+    fm4 = {}
+    for run in spec.runs:
+        alone = tmp_path / f"{run.run_id}.csv"
+        assert main(["monitor", str(folder / "runs" / f"{run.run_id}.mcap"), *options,
+                     "--out", str(alone)]) == 0
+        lines = alone.read_text().splitlines()
+        mine = [r for r in rows if r["run_id"] == run.run_id]
+        assert len(mine) == len(lines) - 1 >= 2
+        fields = lines[0].split(",")
+        for r, line in zip(mine, lines[1:], strict=True):
+            assert [r[f] for f in fields] == line.split(",")
+            assert r["fault"] == run.factors["fault"]
+            assert r["fault.kind"] == ("crack" if run.factors["fault"] == "crack" else "healthy")
+        fm4[run.factors["fault"]] = min(float(r["fm4"]) for r in mine)
+    assert fm4["crack"] > 2 * max(float(r["fm4"]) for r in rows if r["fault"] == "healthy")
+
+
+def test_a_dataset_run_not_ok_is_skipped_and_a_changed_file_refused(dataset, tmp_path, capsys):
+    import shutil
+
+    source, spec = dataset
+    folder = tmp_path / "copy"
+    shutil.copytree(source, folder)
+    first, second = spec.runs
+    text = (folder / "manifest.csv").read_text()
+    (folder / "manifest.csv").write_text(text.replace(f"{first.run_id},ok,", f"{first.run_id},"
+                                                      "failed,", 1))
+    out = tmp_path / "out.csv"
+    options = ["--gear", "driving", "--revolutions", "2", "--out", str(out)]
+    assert main(["monitor", str(folder), *options]) == 0
+    assert {r["run_id"] for r in _rows(out)} == {second.run_id}
+    assert f"run {first.run_id} is failed" in capsys.readouterr().err
+    out.unlink()
+    mcap = folder / "runs" / f"{second.run_id}.mcap"
+    data = bytearray(mcap.read_bytes())
+    data[len(data) // 2] ^= 0xFF                  # one byte changed, the size kept
+    mcap.write_bytes(bytes(data))
+    assert main(["monitor", str(folder), *options]) == 2
+    err = capsys.readouterr().err
+    assert f"run {second.run_id}" in err and "SHA-256" in err and not out.exists()
+    assert main(["monitor", str(tmp_path), *options]) == 2       # no manifest
+    assert "without manifest.csv" in capsys.readouterr().err
+    assert main(["monitor", str(source), *options, "--plot", str(tmp_path / "p.png")]) == 2
+    assert "--plot" in capsys.readouterr().err and not out.exists()

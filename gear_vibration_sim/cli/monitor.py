@@ -24,11 +24,17 @@ constants of its slowest mode, 0 = from the first revolution); each block's TSA 
 row of indicators
 (:mod:`gear_vibration_sim.monitoring`; definitions in docs/monitoring.md). ``--plot``: the
 indicators against block start time, and the last block's TSA and residual signal.
+
+RUN may also be a dataset's folder (``gear-vibration-sim dataset``): its finished runs, each as
+above, into one table labelled by run id and the manifest's factors and faults
+(:func:`monitor_dataset`).
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
+import io
 import json
 import math
 import sys
@@ -38,7 +44,7 @@ import zipfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -52,18 +58,25 @@ from gear_vibration_sim.integrate import (
     vibration_channel,
 )
 
+if TYPE_CHECKING:
+    from gear_vibration_sim.monitoring import Block
+
 NAME = "monitor"
 HELP = ("condition-monitoring indicators of a run (RMS, kurtosis, crest factor, FM0, FM4, NA4, "
         "M6A, energy ratio, sideband level), one CSV row per block of N revolutions of a gear")
 
 DEFAULT_REVOLUTIONS = 10
 FORMATS = (".mcap", ".npz", ".csv", ".parquet")
+NUMBER_FORMAT = "%.10g"
+"""How the CSV writes an indicator."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("run", metavar="RUN.mcap|RUN.csv|RUN.npz|RUN.parquet", type=Path,
-                        help="a recording (MCAP), a run written by 'simulate' (CSV, NPZ) or "
-                        "a dataset's table (Parquet)")
+    parser.add_argument("run", metavar="RUN.mcap|RUN.csv|RUN.npz|RUN.parquet|DATASET",
+                        type=Path,
+                        help="a recording (MCAP), a run written by 'simulate' (CSV, NPZ), "
+                        "a dataset's table (Parquet), or the folder of a dataset: each of its "
+                        "finished runs, one table labelled by run id, factors and faults")
     parser.add_argument("--gear", choices=("driving", "driven"), required=True,
                         help="the gear to monitor (its shaft angle and teeth are used)")
     parser.add_argument("--channel", metavar="NAME",
@@ -338,16 +351,40 @@ def cut_at_condition_steps(run: Run, cfg: dict[str, Any], angle: np.ndarray,
 
 
 def run(args: argparse.Namespace) -> int:
-    """The ``monitor`` command; a recording's embedded profile files live in a temporary
-    folder while it runs (:func:`read_run`).
+    """The ``monitor`` command, of one run or of a dataset's folder (:func:`monitor_dataset`);
+    a recording's embedded profile files live in a temporary folder while it runs
+    (:func:`read_run`).
     """
+    if args.revolutions < 1:
+        raise ParameterError("--revolutions", args.revolutions, "a whole number >= 1")
+    require_suffix("--out", args.out, ".csv")
+    require_suffix("--plot", args.plot, ".png")
     with tempfile.TemporaryDirectory(prefix="gear-vibration-sim-monitor-") as folder:
-        return _monitor(args, Path(folder))
+        if args.run.is_dir():
+            return monitor_dataset(args, Path(folder))
+        return _monitor_run(args, Path(folder))
 
 
-def _monitor(args: argparse.Namespace, profile_folder: Path) -> int:
+@dataclass(frozen=True)
+class Monitored:
+    """The blocks of one monitored run, as table rows of ``monitoring.FIELDS``, and what they
+    were computed from.
+    """
+
+    blocks: list[Block]
+    table: np.ndarray
+    channel: str
+    teeth: int
+    points: int
+
+
+def indicators(path: Path, args: argparse.Namespace, profile_folder: Path) -> Monitored:
+    """The indicator blocks of the run at ``path`` with the command's options (module
+    docstring): its angle, its cuts at steps, its settled revolutions in blocks of
+    ``args.revolutions``.
+    """
     from gear_vibration_sim.geometry import GearPair
-    from gear_vibration_sim.monitoring import FIELDS, NAMES, monitor_signal
+    from gear_vibration_sim.monitoring import monitor_signal
     from gear_vibration_sim.monitoring.blocks import block_revolutions
     from gear_vibration_sim.monitoring.tsa import (
         MARGIN_SAMPLES,
@@ -357,23 +394,19 @@ def _monitor(args: argparse.Namespace, profile_folder: Path) -> int:
         revolution_samples,
     )
 
-    if args.revolutions < 1:
-        raise ParameterError("--revolutions", args.revolutions, "a whole number >= 1")
-    require_suffix("--out", args.out, ".csv")
-    require_suffix("--plot", args.plot, ".png")
     def select(channels: list[str]) -> list[str]:
         if "time_s" not in channels:
-            raise GearVibrationError(f"{args.run} has no 'time_s' channel")
+            raise GearVibrationError(f"{path} has no 'time_s' channel")
         return ["time_s", signal_channel(channels, args.channel),
-                angle_source(channels, args.gear, args.run, args.true_angle),
+                angle_source(channels, args.gear, path, args.true_angle),
                 *(c for c in OPERATING_CHANNELS if c in channels)]
 
-    recording = read_run(args.run, select, args.topic, profile_folder)
+    recording = read_run(path, select, args.topic, profile_folder)
     _, channel, source = recording.channels[:3]
     for name in recording.channels:     # the blocks would average across a NaN
         require_finite(name, recording.column(name), recording.column("time_s"))
     if len(recording.data) < 2:
-        raise GearVibrationError(f"{args.run} holds {len(recording.data)} samples: too short "
+        raise GearVibrationError(f"{path} holds {len(recording.data)} samples: too short "
                                  "to monitor")
     cfg = run_config(recording, args)
     pair = GearPair.from_config(cfg)
@@ -400,7 +433,7 @@ def _monitor(args: argparse.Namespace, profile_folder: Path) -> int:
                     f"{cfg['monitor_settle_time_constants']:g}) with {MARGIN_SAMPLES} samples "
                     "beyond each end")
         if whole == 0:
-            raise GearVibrationError(f"{args.run}: no block can be made: the {args.gear} gear "
+            raise GearVibrationError(f"{path}: no block can be made: the {args.gear} gear "
                                      f"turns no whole revolution {where} {settling}")
         raise ParameterError("--revolutions", args.revolutions,
                              f"at most the {whole} whole revolutions of the {args.gear} gear "
@@ -418,21 +451,79 @@ def _monitor(args: argparse.Namespace, profile_folder: Path) -> int:
     blocks = monitor_signal(time_s, x, angle, teeth, args.revolutions, points,
                             settle_s=settle_s, step_settle_s=step_settle_s,
                             load_torque_nm=load)
-    table = np.array([b.values() for b in blocks])
-    header = ",".join(FIELDS)
+    return Monitored(blocks, np.array([b.values() for b in blocks]), channel, teeth, points)
+
+
+def _monitor_run(args: argparse.Namespace, profile_folder: Path) -> int:
+    """One run's blocks to ``--out`` (and ``--plot``)."""
+    from gear_vibration_sim.monitoring import FIELDS, NAMES
+
+    found = indicators(args.run, args, profile_folder)
+    table = found.table
     figure = None
     if args.plot is not None:
         from gear_vibration_sim import plots
 
-        last = blocks[-1].components
+        last = found.blocks[-1].components
         figure = plots.monitoring_figure(
             table[:, 0], table[:, 1], {n: table[:, FIELDS.index(n)] for n in NAMES},
-            np.arange(points) * teeth / points, last.tsa, last.residual, unit=channel,
-            title=f"{args.run.name}: {args.gear} gear ({teeth} teeth), {channel}, "
+            np.arange(found.points) * found.teeth / found.points, last.tsa, last.residual,
+            unit=found.channel,
+            title=f"{args.run.name}: {args.gear} gear ({found.teeth} teeth), {found.channel}, "
                   f"{args.revolutions} revolutions per block")
     with atomic_output(args.out) as tmp:
-        np.savetxt(tmp, table, delimiter=",", header=header, comments="", fmt="%.10g")
+        np.savetxt(tmp, table, delimiter=",", header=",".join(FIELDS), comments="",
+                   fmt=NUMBER_FORMAT)
         if figure is not None:
             with atomic_output(args.plot) as tmp_png:
                 plots.save(figure, tmp_png)
+    return 0
+
+
+def monitor_dataset(args: argparse.Namespace, profile_folder: Path) -> int:
+    """Every finished run of the dataset in the folder ``args.run`` (its ``manifest.csv``, as
+    ``gear-vibration-sim dataset`` wrote it) monitored as one run is, into one table: per block
+    the run's id, its labels (the manifest's factor and fault columns,
+    ``datasets.label_columns``, as the manifest writes them) and the indicators. A run whose
+    row is not ``ok`` is skipped (stderr says so); each run's MCAP file is read only if it is
+    the one the manifest lists (size and SHA-256), else nothing is written. A run that cannot
+    be monitored stops the command, naming it.
+    """
+    from gear_vibration_sim import datasets
+    from gear_vibration_sim.monitoring import FIELDS
+
+    if args.plot is not None:
+        raise ParameterError("--plot", str(args.plot), f"only with one run ({args.run} is a "
+                             "dataset's folder: each run's plot is 'monitor' of its MCAP file)")
+    folder = args.run
+    columns, rows = datasets.recorded_runs(folder)
+    labels = datasets.label_columns(columns)
+    finished = [row for row in rows if row["status"] == "ok"]
+    for row in rows:
+        if row["status"] != "ok":
+            print(f"gear-vibration-sim monitor: note: run {row['run_id']} is "
+                  f"{row['status']} in {folder / datasets.MANIFEST}: skipped", file=sys.stderr)
+    if not finished:
+        raise GearVibrationError(f"{folder}: none of the {len(rows)} runs of its manifest is "
+                                 "ok: nothing to monitor")
+    text = io.StringIO()
+    writer = csv.writer(text, lineterminator="\n")
+    writer.writerow(["run_id", *labels, *FIELDS])
+    for k, row in enumerate(finished, 1):
+        run_id, name = row["run_id"], row["mcap_file"]
+        mismatch = datasets.file_mismatch(folder, row, "mcap", name)
+        try:
+            if mismatch is not None:
+                raise GearVibrationError(mismatch)
+            (profile_folder / run_id).mkdir()
+            found = indicators(folder / name, args, profile_folder / run_id)
+        except GearVibrationError as exc:
+            raise GearVibrationError(f"{folder}: run {run_id} ({name}): {exc}") from None
+        for values in found.table:
+            writer.writerow([run_id, *(row[c] for c in labels),
+                             *(NUMBER_FORMAT % v for v in values)])
+        print(f"gear-vibration-sim monitor: run {k}/{len(finished)} {run_id}: "
+              f"{len(found.blocks)} blocks", file=sys.stderr)
+    with atomic_output(args.out) as tmp:
+        tmp.write_text(text.getvalue(), encoding="utf-8")
     return 0
