@@ -32,13 +32,12 @@ SHA-256 (:func:`is_finished`); every other run is (re)done. Files are written un
 name and renamed when complete (``cli.common.atomic_output``).
 
 This module imports neither ``dask``, the ROS recorder nor the compiled core at import time:
-:func:`execute` imports ``dask.distributed``, :func:`parse_spec` the core and :func:`run_task`
-(run on the workers) the offline recorder.
+:func:`execute` imports ``dask.distributed`` (:mod:`gear_vibration_sim.cluster`), :func:`parse_spec`
+the core and :func:`run_task` (run on the workers) the offline recorder.
 """
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import hashlib
 import io
@@ -682,13 +681,14 @@ def run_task(folder: str, run: Run, duration_s: float, fmt: str) -> dict[str, An
     names = file_names(run, fmt)
     paths = {kind: Path(folder) / name for kind, name in names.items()}
     try:
+        from gear_vibration_sim.cluster import ended_when_worker_closes
         from gear_vibration_sim.ros.offline import record_run
 
         label = {"dataset_run_id": run.run_id,
                  "dataset_factors": json.dumps(run.factors, sort_keys=True)}
         with atomic_output(paths["mcap"]) as tmp_mcap:
             record_run(run.config, duration_s, tmp_mcap, final_name=paths["mcap"].name,
-                       label=label)
+                       label=label, progress=ended_when_worker_closes())
             if fmt == "parquet":
                 with atomic_output(paths["parquet"]) as tmp_table:
                     write_parquet(tmp_mcap, tmp_table, run, duration_s)
@@ -758,15 +758,12 @@ def _execute(spec: Spec, folder: Path, rows: dict[str, dict[str, Any]], todo: li
     updated and the manifest rewritten after each run; ``connected`` gets an item once the
     cluster is reached.
     """
-    from dask.distributed import Client, LocalCluster, as_completed
+    from dask.distributed import as_completed
+
+    from gear_vibration_sim.cluster import connect
 
     # connect first: a scheduler that cannot be reached leaves the folder as it was
-    with contextlib.ExitStack() as stack:
-        if scheduler is None:
-            scheduler = stack.enter_context(LocalCluster(
-                n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                dashboard_address=":0"))
-        client = stack.enter_context(Client(scheduler))
+    with connect(scheduler, workers) as client:
         connected.append(True)
         (folder / RUNS_FOLDER).mkdir(parents=True, exist_ok=True)
         remove_partials(folder, todo, spec.format)

@@ -55,6 +55,19 @@ def _manifest(folder: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(f))
 
 
+def _running_in_group(pgid: int) -> list[str]:
+    """The command lines of the processes of process group ``pgid`` that still run (Linux
+    /proc; a zombie waiting for init to reap it has ended)."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        with contextlib.suppress(OSError):
+            fields = stat.read_text().rsplit(")", 1)[1].split()    # after "pid (comm)"
+            if int(fields[2]) == pgid and fields[0] != "Z":
+                found.append((stat.parent / "cmdline").read_bytes().replace(b"\0", b" ")
+                             .decode(errors="replace"))
+    return found
+
+
 def _leftovers(folder: Path) -> list[str]:
     """Temporary files (atomic_output's ``.NAME.*``) left in the dataset folder."""
     return sorted(p.name for p in folder.rglob(".*"))
@@ -619,10 +632,16 @@ def test_cli_on_a_scheduler_address_shows_progress_and_counts(tmp_path, schedule
               "--workers", "2"])
 
 
-def test_a_command_stopped_by_sigterm_leaves_no_temporary_file(tmp_path):
-    """SIGTERM (timeout, a batch scheduler) while two long runs are being written on a local
-    cluster: the command closes the cluster, deletes the runs' temporary files and exits 143
-    (it left 600 MB of them for a resume to find, an outside review)."""
+@pytest.mark.parametrize("signum, group", [(signal.SIGTERM, False), (signal.SIGINT, True)],
+                         ids=["sigterm-to-the-command", "ctrl-c-to-its-process-group"])
+def test_a_stopped_command_leaves_no_temporary_file_and_says_one_line(tmp_path, signum, group):
+    """SIGTERM (timeout, a batch scheduler) to the command, or a terminal's Ctrl-C (SIGINT to
+    the whole process group, the local cluster's workers too), while two long runs are being
+    written: the command closes the cluster, deletes the runs' temporary files and exits
+    128 + the signal (it left 600 MB of them for a resume to find, an outside review), with
+    no traceback or warning from the workers (Ctrl-C gave a KeyboardInterrupt traceback
+    from each, and each worker's cancelled task and forced kill a warning) and no process
+    left."""
     spec = tmp_path / "spec.yaml"
     spec.write_text(yaml.safe_dump({**SMALL, "duration_s": 300.0, "format": "mcap",
                                     "factors": {"speed_rpm": {"values": [900.0, 1800.0]}}}))
@@ -637,14 +656,20 @@ def test_a_command_stopped_by_sigterm_leaves_no_temporary_file(tmp_path):
             assert proc.poll() is None and time.monotonic() < deadline, proc.stderr
             time.sleep(0.1)
         time.sleep(1.0)                   # writing
-        proc.send_signal(signal.SIGTERM)  # the command alone, not its workers' group
+        if group:
+            os.killpg(proc.pid, signum)
+        else:
+            proc.send_signal(signum)      # the command alone, not its workers' group
         _, err = proc.communicate(timeout=120)
+        left = _running_in_group(proc.pid)
     finally:
         with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
-    assert proc.returncode == 128 + signal.SIGTERM, err
-    assert "Traceback" not in err
+    assert proc.returncode == 128 + signum, err
+    assert left == [], left
+    assert err.splitlines()[1:] == [f"gear-vibration-sim dataset: "
+                                    f"{'interrupted' if group else 'terminated (SIGTERM)'}"]
     assert _leftovers(out) == []
     assert [r["status"] for r in _manifest(out)] == ["pending", "pending"]
 
