@@ -301,7 +301,7 @@ def parse_spec(doc: Any, spec_dir: str | Path = ".", fmt: str | None = None) -> 
     field (``factors (run i: name)`` for a run's).
     """
     from gear_vibration_sim import integrate  # the compiled core: numba
-    from gear_vibration_sim.model import unread_reason
+    from gear_vibration_sim.unread import unread_reason
 
     doc = _mapping("SPEC", doc, SPEC_KEYS)
     if "duration_s" not in doc:
@@ -402,12 +402,12 @@ def parse_spec(doc: Any, spec_dir: str | Path = ".", fmt: str | None = None) -> 
 
 def _refuse_relabelled(runs: list[Run]) -> None:
     """Refuse two runs that hold the same samples under different labels: their
-    configurations equal but for parameters neither reads (``model.ignored_parameters``,
+    configurations equal but for parameters neither reads (``unread.ignored_parameters``,
     sampled), e.g. a grid of friction_model × friction_coefficient, whose ISO runs read no
     coefficient (a factor no run reads, or a case parameter its runs do not, is refused
     before this, naming it).
     """
-    from gear_vibration_sim.model import ignored_parameters, unread_reason
+    from gear_vibration_sim.unread import ignored_parameters, unread_reason
 
     fields = {f.name for f in faults.FIELDS}       # those of a fault that acts, exactly
     seen: dict[str, int] = {}

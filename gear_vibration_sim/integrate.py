@@ -68,7 +68,6 @@ from gear_vibration_sim.model import (
     build_system,
     check_faults_modelled,
     flank_phase,
-    ignored_parameters,
     interpolate,
     phase_terms,
     shaft_angle,
@@ -84,6 +83,7 @@ from gear_vibration_sim.rk4 import (
     system_breaks,
 )
 from gear_vibration_sim.sensor import SENSOR_CHANNELS, SensorChain, SensorConfig, chain_warmup
+from gear_vibration_sim.unread import ignored_parameters
 
 STATE_CHANNELS = ("time_s", "y1_m", "y2_m", "dte_m", "y1_velocity_m_s", "y2_velocity_m_s",
                   "dte_velocity_m_s", "y1_acceleration_m_s2", "y2_acceleration_m_s2",
@@ -580,7 +580,7 @@ def check_run(cfg: Mapping[str, Any], systems: dict[str, System] | None = None) 
     ``systems``): a faulty system's full-revolution tables cost up to a third of a second per
     run to build. A faulty run whose own stiffness bound were beyond the step fails at its
     start with the same message. The cache is keyed by what the system reads
-    (``model.ignored_parameters``): runs that differ only in their noise seed, sensor or
+    (``unread.ignored_parameters``): runs that differ only in their noise seed, sensor or
     profiles share one.
     """
     faults.Faults.from_config(cfg).checked(geometry.GearPair.from_config(cfg))

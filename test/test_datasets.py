@@ -661,7 +661,9 @@ def test_a_stopped_command_leaves_no_temporary_file_and_says_one_line(tmp_path, 
         else:
             proc.send_signal(signum)      # the command alone, not its workers' group
         _, err = proc.communicate(timeout=120)
-        left = _running_in_group(proc.pid)
+        deadline = time.monotonic() + 30.0        # the workers end after the command
+        while (left := _running_in_group(proc.pid)) and time.monotonic() < deadline:
+            time.sleep(0.1)
     finally:
         with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)

@@ -8,7 +8,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from gear_vibration_sim import faults as F
-from gear_vibration_sim import friction, geometry, model, params, stiffness
+from gear_vibration_sim import friction, geometry, model, params, stiffness, unread
 from gear_vibration_sim.errors import ParameterError
 from gear_vibration_sim.integrate import CHANNELS, Stepper
 from gear_vibration_sim.model import PHASE, P, parameter_vector, unit_system
@@ -318,7 +318,8 @@ def test_ignored_parameters_are_exactly_those_that_leave_the_system_unchanged():
     and a sample of the others changes it (the guard of sweeps and --set is honest); a tooth
     fault with the sinusoidal stiffness, which would change nothing, is refused instead."""
     from gear_vibration_sim.integrate import run_batch
-    from gear_vibration_sim.model import build_system, ignored_parameters
+    from gear_vibration_sim.model import build_system
+    from gear_vibration_sim.unread import ignored_parameters
 
     def numbers(cfg):
         s = build_system(cfg)
@@ -377,26 +378,26 @@ def test_what_a_recorded_run_does_not_read_leaves_its_samples_unchanged(profile)
         "speed_profile": profile, "speed_profile_end_rpm": 1800.0,
         "speed_profile_amplitude_rpm": 200.0, "speed_profile_period_s": 0.02})
     base = Stepper(cfg).advance(300)
-    read = model.ignored_parameters(cfg) - model.ignored_parameters(cfg, sampled=True)
+    read = unread.ignored_parameters(cfg) - unread.ignored_parameters(cfg, sampled=True)
     assert read >= {n for n, s in params.SCHEMA.items() if s.group == "sensor"} | {
         "sample_rate_hz", "speed_profile"}     # what a run reads beyond the dynamics
-    assert model.ignored_parameters(cfg, sampled=True) <= model.ignored_parameters(cfg)
-    unread = sorted(n for n in model.ignored_parameters(cfg, sampled=True)
-                    if params.SCHEMA[n].group in ("stream", "profile"))
-    assert {"publish_rate_hz", "time_scale", "frame_id"} <= set(unread)
+    assert unread.ignored_parameters(cfg, sampled=True) <= unread.ignored_parameters(cfg)
+    unread_names = sorted(n for n in unread.ignored_parameters(cfg, sampled=True)
+                          if params.SCHEMA[n].group in ("stream", "profile"))
+    assert {"publish_rate_hz", "time_scale", "frame_id"} <= set(unread_names)
     other = {"publish_rate_hz": 10.0, "time_scale": 3.0, "frame_id": "x",
              "speed_profile_end_rpm": 900.0, "speed_profile_duration_s": 0.3,
              "speed_profile_amplitude_rpm": 50.0, "speed_profile_period_s": 0.05,
              "speed_profile_steps": "0.01:1600", "load_profile_end_nm": 50.0,
              "load_profile_duration_s": 0.3, "load_profile_amplitude_nm": 5.0,
              "load_profile_period_s": 0.05, "load_profile_steps": "0.01:120"}
-    for name in unread:
+    for name in unread_names:
         if name in other:
             changed = Stepper(params.updated(cfg, {name: other[name]})).advance(300)
             np.testing.assert_array_equal(changed, base, err_msg=name)
     read = {"constant": "speed_rpm", "ramp": "speed_profile_end_rpm",
             "sine": "speed_profile_amplitude_rpm"}[profile]
-    assert read not in unread
+    assert read not in unread_names
     assert not np.array_equal(Stepper(params.updated(cfg, {read: other.get(read, 1400.0)}))
                               .advance(300), base)
 
@@ -418,14 +419,14 @@ def test_what_the_sensor_chain_or_the_pair_leaves_unread_leaves_the_samples_unch
     base = Stepper(cfg).advance(300)
     other = {"noise_seed": 7, "adc_full_scale_m_s2": 100.0, "teeth_sun": 21,
              "teeth_ring": 79, "root_bore_ratio": 3.0}
-    newly = model.ignored_parameters(cfg, sampled=True) - model.ignored_parameters(
+    newly = unread.ignored_parameters(cfg, sampled=True) - unread.ignored_parameters(
         params.defaults(), sampled=True)
     tried = sorted(newly & set(other))
     assert tried
     for name in tried:
         changed = Stepper(params.updated(cfg, {name: other[name]})).advance(300)
         np.testing.assert_array_equal(changed, base, err_msg=name)
-        assert model.unread_reason(cfg, name, sampled=True) is not None
+        assert unread.unread_reason(cfg, name, sampled=True) is not None
 
 
 def test_what_a_dimensionless_recorded_run_does_not_read_leaves_its_samples_unchanged():
@@ -438,7 +439,7 @@ def test_what_a_dimensionless_recorded_run_does_not_read_leaves_its_samples_unch
         "sample_rate_hz": 5000.0, "internal_steps_per_sample": 8,
         "stiffness_table_points": 256})
     base = Stepper(cfg).advance(200)
-    ignored = model.ignored_parameters(cfg, sampled=True)
+    ignored = unread.ignored_parameters(cfg, sampled=True)
     assert {"speed_rpm", "load_torque_nm", "half_backlash_m"}.isdisjoint(ignored)
     tried = []
     for name in sorted(ignored):

@@ -51,8 +51,8 @@ from gear_vibration_sim.model import (
     System,
     build_system,
     kernel_tables,
-    require_read,
 )
+from gear_vibration_sim.unread import require_read
 
 Progress = Callable[[int, int], None]
 """Called as ``progress(done, total)`` while a sweep runs (units: runs, one per parameter

@@ -122,7 +122,7 @@ def run(args: argparse.Namespace) -> int:
         raise GearVibrationError(f"record needs ROS 2 (rclpy and the message packages): {exc}; "
                                  "info, plot and recover work without it") from None
     from gear_vibration_sim.integrate import check_run
-    from gear_vibration_sim.model import unread_reason
+    from gear_vibration_sim.unread import unread_reason
 
     if not (args.duration > 0 and math.isfinite(args.duration)):
         raise ParameterError("--duration", args.duration, "a positive, finite number of seconds")

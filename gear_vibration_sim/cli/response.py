@@ -29,7 +29,7 @@ from gear_vibration_sim.cli.common import (
     config_from_args,
     require_suffix,
 )
-from gear_vibration_sim.model import require_read
+from gear_vibration_sim.unread import require_read
 
 NAME = "response"
 HELP = ("Dynamic response of one parameter set after a transient: time history, phase "
