@@ -27,6 +27,21 @@ def test_atomic_output_is_renamed_only_on_success_with_the_usual_mode(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sub"]
 
 
+def test_the_folders_a_failed_output_made_are_removed_and_others_kept(tmp_path):
+    """A command that fails leaves no folder it made for its output (the folders of a
+    mistyped --out were left, empty); a folder that was there, or that something else
+    filled meanwhile, stays."""
+    with pytest.raises(RuntimeError), atomic_output(tmp_path / "a" / "b" / "out.csv") as tmp:
+        assert tmp.parent == tmp_path / "a" / "b"
+        raise RuntimeError("boom")
+    assert list(tmp_path.iterdir()) == []
+    with pytest.raises(RuntimeError), atomic_output(tmp_path / "c" / "d" / "out.csv"):
+        (tmp_path / "c" / "other.txt").write_text("kept")
+        raise RuntimeError("boom")
+    assert sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*")) == [
+        "c", "c/other.txt"]
+
+
 def test_a_link_keeps_pointing_at_its_target_and_a_fifo_stays_a_fifo(tmp_path):
     """The rename replaced a symbolic link by a file (its target untouched) and a FIFO or a
     device by a file (as root: /dev/full); the link's target now gets the output, a FIFO or

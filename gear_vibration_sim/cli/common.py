@@ -55,8 +55,9 @@ def atomic_output(path: str | Path) -> Iterator[Path]:
     suffix checks refuse ``/dev/null`` itself) is yielded as given and written in place
     (renaming over it would replace the device by a file). A ``path`` that is a folder is
     refused at once (``IsADirectoryError``), before any work: the rename would fail only at the
-    end, after an output nested in the block (a plot beside a table) was renamed. An output
-    that cannot be made raises the ``OSError`` naming ``path`` as given.
+    end, after an output nested in the block (a plot beside a table) was renamed. Missing
+    folders of ``path`` are made, and removed again if the block fails. An output that cannot
+    be made raises the ``OSError`` naming ``path`` as given.
     """
     path = Path(path)
     if path.is_dir():
@@ -65,23 +66,30 @@ def atomic_output(path: str | Path) -> Iterator[Path]:
         yield path
         return
     target = Path(os.path.realpath(path))
+    made = [d for d in (target.parent, *target.parent.parents) if not d.exists()]
     try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=target.suffix,
-                                   dir=target.parent)
-    except OSError as exc:
-        raise type(exc)(exc.errno, f"cannot write the output: {exc.strerror}",
-                        str(path)) from None
-    os.close(fd)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)   # mkstemp makes 0600; the output gets the usual mode
-    try:
-        yield Path(tmp)
-        os.replace(tmp, target)
-    finally:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
+        try:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=target.suffix,
+                                       dir=target.parent)
+        except OSError as exc:
+            raise type(exc)(exc.errno, f"cannot write the output: {exc.strerror}",
+                            str(path)) from None
+        os.close(fd)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)   # mkstemp makes 0600; the output gets the usual mode
+        try:
+            yield Path(tmp)
+            os.replace(tmp, target)
+        finally:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(tmp)
+    except BaseException:
+        for folder in made:       # the innermost first; one that holds something stays
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+        raise
 
 
 class ProgressBar:
