@@ -7,10 +7,13 @@ Imported only by :func:`gear_vibration_sim.datasets.execute` and, on the workers
 A terminal's Ctrl-C sends SIGINT to the whole foreground process group, the worker processes
 of a ``LocalCluster`` included; they would each print a ``KeyboardInterrupt`` traceback while
 the command itself stops them. So the workers of the command's own cluster ignore SIGINT
-(:class:`IgnoreInterrupt`) and the command alone stops them: it closes the cluster, and each
+(:class:`QuietStop`) and the command alone stops them: it closes the cluster, and each
 running task ends at its next published tick (:func:`ended_when_worker_closes`) instead of the
 worker being killed when its close times out (``distributed.nanny``: after 0.8 of its 5 s,
-with a warning).
+with a warning). What the close logs (each cancelled task, a stopped worker, a worker's
+heartbeat to a scheduler already gone: warnings and tracebacks the stop makes on purpose) is
+dropped, in the command's process once its cluster closes and in each worker once it closes;
+the command says it stopped in one line.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ import logging
 import os
 import signal
 from collections.abc import Callable, Iterator
+from typing import Any
 
 from distributed import Client, LocalCluster, WorkerPlugin, get_worker
 from distributed.core import Status
@@ -27,24 +31,44 @@ from distributed.core import Status
 CLOSING = (Status.closing, Status.closing_gracefully, Status.closed)
 """A worker's states once it closes."""
 
-SHUTDOWN_LOGGERS = ("distributed.worker.state_machine", "distributed.nanny")
-"""The loggers that report, at WARNING, each task cancelled and each worker stopped while the
-cluster closes: what the command's own stop does on purpose, said in its one line."""
-
-
 class WorkerClosing(Exception):
     """The dask worker running a task is closing (the command was stopped): the task ends."""
 
 
-class IgnoreInterrupt(WorkerPlugin):
-    """On each worker of the command's own cluster: SIGINT ignored (module docstring)."""
+class _Closing(logging.Filter):
+    """Drops the records of ``distributed`` once the cluster closes (``closing()`` true): the
+    cancelled tasks, the stopped workers, a heartbeat to a scheduler already gone, which the
+    command's own stop makes on purpose and says in its one line.
+    """
 
-    def setup(self, worker: object) -> None:
-        """Ignore SIGINT and the shutdown loggers' warnings (it runs in the worker's event
-        loop, the worker process's main thread, where a signal's handler can be set).
+    def __init__(self, closing: Callable[[], bool]) -> None:
+        super().__init__()
+        self.closing = closing
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not self.closing()
+
+
+def _quiet_handlers(quiet: _Closing, add: bool = True) -> None:
+    """Add (remove) ``quiet`` to (from) the handlers of the ``distributed`` logger, which its
+    children's records reach.
+    """
+    for handler in logging.getLogger("distributed").handlers:
+        (handler.addFilter if add else handler.removeFilter)(quiet)
+
+
+class QuietStop(WorkerPlugin):
+    """On each worker of the command's own cluster: SIGINT ignored and the worker's logs of
+    its own close dropped (module docstring).
+    """
+
+    def setup(self, worker: Any) -> None:
+        """Ignore SIGINT and drop ``distributed``'s records once the worker closes (it runs in
+        the worker's event loop, the worker process's main thread, where a signal's handler
+        can be set).
         """
         signal.signal(signal.SIGINT, signal.SIG_IGN)
-        _set_levels(dict.fromkeys(SHUTDOWN_LOGGERS, logging.ERROR))
+        _quiet_handlers(_Closing(lambda: worker.status in CLOSING))
 
 
 def ended_when_worker_closes() -> Callable[[float, float], None] | None:
@@ -66,27 +90,22 @@ def ended_when_worker_closes() -> Callable[[float, float], None] | None:
 def connect(scheduler: str | None, workers: int | None) -> Iterator[Client]:
     """A client of the scheduler at ``scheduler``, or of a ``LocalCluster`` of ``workers``
     single-thread processes (default: one per core) made for the call, whose workers ignore
-    SIGINT (:class:`IgnoreInterrupt`) and whose stop is not logged as a warning; the cluster
+    SIGINT and whose close, in every process, is not logged (:class:`QuietStop`); the cluster
     is closed on exit.
     """
     own = scheduler is None
-    levels = {name: logging.getLogger(name).level for name in SHUTDOWN_LOGGERS}
+    stopping = [False]
+    quiet = _Closing(lambda: stopping[0])
     with contextlib.ExitStack() as stack:
-        stack.callback(_set_levels, levels)             # last: once the cluster is closed
         if own:
+            _quiet_handlers(quiet)
+            stack.callback(_quiet_handlers, quiet, False)       # last: the cluster is closed
             cluster = stack.enter_context(LocalCluster(
                 n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
                 dashboard_address=":0"))
             scheduler = cluster.scheduler_address
         client = stack.enter_context(Client(scheduler))
         if own:
-            client.register_plugin(IgnoreInterrupt(), name="gear-vibration-sim-ignore-sigint")
-            # first: the cluster's close, here, is the command's stop
-            stack.callback(_set_levels, dict.fromkeys(SHUTDOWN_LOGGERS, logging.ERROR))
+            client.register_plugin(QuietStop(), name="gear-vibration-sim-quiet-stop")
+            stack.callback(stopping.__setitem__, 0, True)      # first: the close begins
         yield client
-
-
-def _set_levels(levels: dict[str, int]) -> None:
-    """Set the level of each logger named in ``levels``."""
-    for name, level in levels.items():
-        logging.getLogger(name).setLevel(level)

@@ -671,11 +671,14 @@ def run_task(folder: str, run: Run, duration_s: float, fmt: str) -> dict[str, An
     the waveform table. Never raises: returns ``{"status": "ok"|"failed", "files": {kind:
     {"bytes", "sha256"}}, "wall_s", "error"}``; a failed run leaves no file.
 
-    Sets ``NUMBA_NUM_THREADS=1`` (one core per worker: workers scale, not threads) and
+    Sets ``NUMBA_NUM_THREADS=1`` (one core per worker: workers scale, not threads) when unset
+    in a process that has not imported numba yet (a fresh worker; numba refuses another
+    thread count once its threads run, at every compilation after), and
     ``AMENT_PREFIX_PATH`` to this environment (where the ROS wheels' message definitions are)
     when unset, before the recorder is imported in this process.
     """
-    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+    if "numba" not in sys.modules:
+        os.environ.setdefault("NUMBA_NUM_THREADS", "1")
     os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
     wall0 = time.perf_counter()
     names = file_names(run, fmt)

@@ -646,7 +646,11 @@ def test_a_stopped_command_leaves_no_temporary_file_and_says_one_line(tmp_path, 
     spec.write_text(yaml.safe_dump({**SMALL, "duration_s": 300.0, "format": "mcap",
                                     "factors": {"speed_rpm": {"values": [900.0, 1800.0]}}}))
     out = tmp_path / "out"
-    args = [sys.executable, "-m", "gear_vibration_sim", "dataset", str(spec), "--out", str(out),
+    # as from a terminal: SIGINT handled (a test run in the background ignores it, and so
+    # would the command it starts)
+    command = ("import runpy, signal, sys; signal.signal(signal.SIGINT, signal.SIG_DFL); "
+               "runpy.run_module('gear_vibration_sim', run_name='__main__')")
+    args = [sys.executable, "-c", command, "dataset", str(spec), "--out", str(out),
             "--workers", "2"]
     proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             text=True, start_new_session=True)
