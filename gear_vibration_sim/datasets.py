@@ -379,9 +379,11 @@ def parse_spec(doc: Any, spec_dir: str | Path = ".", fmt: str | None = None) -> 
             raise ParameterError(f"factors.{name}", sorted(values), faults.ONE_ANGLE)
         if (len(values) > 1
                 and not any(faults.changes_the_fault(r.config, name, values) for r in runs)):
+            sizes = faults.size_fields_of(name)
             raise ParameterError(f"factors.{name}", sorted(values), "values that change the "
                                  f"fault: in every run {name} alone makes no fault (set the "
-                                 "fault's size too); the runs would be identical")
+                                 f"fault's size too: {' or '.join(sizes)} above 0); the runs "
+                                 "would be identical")
     _refuse_relabelled(runs)
     first: dict[str, int] = {}
     for i, r in enumerate(runs):
@@ -496,11 +498,14 @@ def sha256(path: str | Path) -> str:
 
 def fault_labels(config: Mapping[str, Any]) -> dict[str, Any]:
     """The ground truth of a run: ``kind`` (the kinds of ``faults.kinds`` joined by ``+``,
-    ``healthy`` for none), ``summary`` (``faults.describe``, as the node's diagnostics), then
-    the value of every parameter of the schema group :data:`FAULT_GROUP`.
+    ``healthy`` for none), ``condition`` (``faults.condition``: those kinds but the teeth's
+    manufacturing accuracy, ``healthy`` for none: what a pipeline is to find),
+    ``summary`` (``faults.describe``, as the node's diagnostics), then the value of every
+    parameter of the schema group :data:`FAULT_GROUP`.
     """
     present = faults.Faults.from_config(config)
     return {"kind": "+".join(faults.kinds(present)) or "healthy",
+            "condition": faults.condition(present),
             "summary": faults.describe(present),
             **{n: config[n] for n, p in params.SCHEMA.items() if p.group == FAULT_GROUP}}
 
@@ -508,7 +513,8 @@ def fault_labels(config: Mapping[str, Any]) -> dict[str, Any]:
 def manifest_columns(spec: Spec) -> list[str]:
     """Columns of ``manifest.csv``: id, status, files with size and hash, wall time, error, the
     varied factors (a ``cases`` factor's case name, then the parameters its cases set), then
-    the fault labels (``fault.kind``, ``fault.summary``, ``fault.<name>``; :func:`fault_labels`).
+    the fault labels (``fault.kind``, ``fault.condition``, ``fault.summary``, ``fault.<name>``;
+    :func:`fault_labels`).
     """
     labels = [f"fault.{n}" for n in fault_labels(spec.runs[0].config)]
     return ["run_id", *result_columns(spec), *spec.factor_names, *labels]

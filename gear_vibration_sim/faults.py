@@ -268,12 +268,27 @@ def kinds(faults: Faults) -> tuple[str, ...]:
     return tuple(labels(faults))
 
 
+def condition(faults: Faults) -> str:
+    """The condition a CM pipeline is to find: the kinds present but ``accuracy`` (a gear's
+    manufacturing quality, which every real gear has, not a fault) joined by ``'+'``,
+    ``'healthy'`` for none (``datasets`` writes it as ``fault.condition``).
+    """
+    return "+".join(k for k in kinds(faults) if k != "accuracy") or "healthy"
+
+
 def describe(faults: Faults) -> str:
     """A compact text of the active faults (:func:`labels` joined by ``'; '``), ``'none'`` for
     the healthy pair, e.g. ``'crack driving tooth 3 depth 1 mm at 45°; accuracy grade 6 seed
     1'``: the ground-truth label of a run (the node's diagnostics carry it).
     """
     return "; ".join(labels(faults).values()) or "none"
+
+
+def size_fields_of(name: str) -> tuple[str, ...]:
+    """The :data:`SIZE_FIELDS` of the kind whose field ``name`` is (``accuracy_seed``:
+    ``accuracy_grade``); empty for a name of no kind.
+    """
+    return next((SIZE_FIELDS[k] for k in KINDS if name.startswith(f"{k}_")), ())
 
 
 def changes_the_fault(cfg: Mapping[str, Any], name: str, values: Iterable[Any]) -> bool:

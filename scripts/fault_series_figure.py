@@ -35,8 +35,6 @@ HUNTING_REVOLUTIONS = 31
 order of the 31-tooth planet's per-tooth content exactly (the comb filter's zeros), so the
 driving gear's TSA keeps only its own teeth."""
 
-SIDEBAND_ORDERS = (1, 2, 3)
-"""k of the sidebands GMF ± k f_driving that :func:`signature` sums."""
 
 SEVERITY: dict[str, tuple[tuple[str, dict], ...]] = {
     "crack": tuple((f"{q * 1e3:g} mm", {"crack_depth_m": q, "crack_tooth": 5})
@@ -91,13 +89,11 @@ def signature(grade: int, fault: tuple = (), ideal: bool = False,
               load_torque_nm: float = OPERATING_POINT["load_torque_nm"]
               ) -> tuple[float, float, float]:
     """(FM4, NA4, sidebands) of the driving gear's :func:`block` (the same arguments).
-    Sidebands: the sum of the amplitudes (m/s²) of orders Z ± k, k in :data:`SIDEBAND_ORDERS`.
+    Sidebands: ``sideband_amplitude``, the sum of the amplitudes (m/s²) of orders Z ± k,
+    k = 1, 2, 3 (``monitoring.indicators.SIDEBAND_ORDERS``).
     """
-    found = block(grade, fault, ideal, load_torque_nm)
-    tsa = found.components.tsa
-    amplitude = 2 * np.abs(np.fft.rfft(tsa)) / tsa.size
-    sidebands = sum(amplitude[19 - k] + amplitude[19 + k] for k in SIDEBAND_ORDERS)
-    return found.indicators.fm4, found.indicators.na4, float(sidebands)
+    found = block(grade, fault, ideal, load_torque_nm).indicators
+    return found.fm4, found.na4, found.sideband_amplitude
 
 
 def kurtosis_terms(grade: int, fault: tuple) -> dict[str, float]:

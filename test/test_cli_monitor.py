@@ -148,6 +148,41 @@ def test_over_the_hunting_period_the_driven_gear_reads_as_if_the_driving_one_wer
         np.testing.assert_allclose(found["faulty", 19][key], found["healthy", 19][key],
                                    rtol=1e-4, err_msg=key)
     assert np.all(found["faulty", 10]["energy_ratio"] > 3 * found["healthy", 10]["energy_ratio"])
+    hunting = tmp_path / "hunting.csv"
+    assert main(["monitor", str(tmp_path / "faulty.npz"), "--gear", "driven", "--revolutions",
+                 "hunting", "--out", str(hunting)]) == 0
+    assert table(hunting).keys() == found["faulty", 19].keys()
+    for key, values in table(hunting).items():
+        np.testing.assert_array_equal(values, found["faulty", 19][key], err_msg=key)
+
+
+def test_revolutions_neither_a_number_nor_hunting_is_an_argument_error(tmp_path, capsys):
+    run = write(tmp_path / "run.npz", *synthetic())
+    with pytest.raises(SystemExit) as stop:
+        main(["monitor", str(run), "--gear", "driving", "--revolutions", "hunt",
+              "--out", str(tmp_path / "out.csv")])
+    assert stop.value.code == 2
+    assert "--revolutions: 'hunt' is neither a whole number nor 'hunting'" in (
+        capsys.readouterr().err)
+
+
+@pytest.mark.parametrize("revolutions, blocks_of, noted", [
+    ("10", 10, True), ("hunting", 31, False), ("62", 62, False)])
+def test_blocks_short_of_the_mates_content_period_are_noted(tmp_path, capsys, revolutions,
+                                                            blocks_of, noted):
+    """With per-tooth content on the mate gear (ISO class 5: every tooth of both), a block
+    that is no whole number of hunting periods (31 revolutions of the 19-tooth driving gear)
+    keeps the driven gear's content in the driving gear's TSA: stderr says so and names
+    --revolutions hunting."""
+    cfg = params.updated(params.defaults(), {"accuracy_grade": 5})
+    run = write(tmp_path / "run.npz", *synthetic(seconds=3.0), config=cfg)
+    out = tmp_path / "out.csv"
+    assert main(["monitor", str(run), "--gear", "driving", "--revolutions", revolutions,
+                 "--out", str(out)]) == 0
+    assert np.all(table(out)["revolutions"] == blocks_of)
+    err = capsys.readouterr().err
+    assert ("repeats every 31 revolutions of the driving gear" in err) is noted
+    assert ("--revolutions hunting (31)" in err) is noted
 
 
 def test_teeth_come_from_the_files_configuration_or_set(tmp_path):
@@ -192,7 +227,7 @@ def test_channel_option_selects_the_signal(tmp_path):
 
 
 @pytest.mark.parametrize("extra, words", [
-    (["--revolutions", "0"], ["--revolutions", ">= 1"]),
+    (["--revolutions", "0"], ["--revolutions", ">= 1 or 'hunting'"]),
     (["--revolutions", "60"], ["--revolutions", f"{24 - first_settled(DRIVING_HZ)} whole "
                                "revolutions", "after its start-up"]),
     (["--channel", "nope"], ["--channel", "signal channels", "y1_acceleration_m_s2"]),
@@ -758,7 +793,10 @@ def test_a_dataset_run_not_ok_is_skipped_and_a_changed_file_refused(dataset, tmp
     options = ["--gear", "driving", "--revolutions", "2", "--out", str(out)]
     assert main(["monitor", str(folder), *options]) == 0
     assert {r["run_id"] for r in _rows(out)} == {second.run_id}
-    assert f"run {first.run_id} is failed" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert f"run {first.run_id} is failed" in err
+    blocks = len(_rows(out))
+    assert f"{blocks} blocks of 1 run into {out} (1 not ok, skipped)" in err
     out.unlink()
     mcap = folder / "runs" / f"{second.run_id}.mcap"
     data = bytearray(mcap.read_bytes())
@@ -767,6 +805,7 @@ def test_a_dataset_run_not_ok_is_skipped_and_a_changed_file_refused(dataset, tmp
     assert main(["monitor", str(folder), *options]) == 2
     err = capsys.readouterr().err
     assert f"run {second.run_id}" in err and "SHA-256" in err and not out.exists()
+    assert "run 1/" not in err                   # checked before any run is monitored
     assert main(["monitor", str(tmp_path), *options]) == 2       # no manifest
     assert "without manifest.csv" in capsys.readouterr().err
     assert main(["monitor", str(source), *options, "--plot", str(tmp_path / "p.png")]) == 2

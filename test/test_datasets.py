@@ -329,6 +329,9 @@ def test_a_fault_factor_that_makes_no_fault_is_refused(factors, name):
     with pytest.raises(ParameterError) as err:
         datasets.parse_spec({"duration_s": 1, "runs": runs, "factors": factors})
     assert err.value.name == f"factors.{name}" and "change the fault" in err.value.allowed
+    sizes = {"spall_length_m": "spall_length_m or spall_width_ratio above 0",
+             "accuracy_seed": "accuracy_grade above 0"}[name]
+    assert f"set the fault's size too: {sizes}" in err.value.allowed     # what to set
     fine = {**factors, "spall_width_ratio": {"values": [0.5]}, "accuracy_grade": {
         "values": [5]}}
     assert len(datasets.parse_spec({"duration_s": 1, "runs": runs, "factors": fine}).runs) >= 2
@@ -407,6 +410,9 @@ def test_the_crack_growth_example_of_the_docs_parses_with_its_labels():
     assert {row["fault.kind"] for row in rows if row["crack_depth_m"] == 0.0} == {"accuracy"}
     assert {row["fault.kind"] for row in rows if row["crack_depth_m"] > 0.0} == {
         "crack+accuracy"}
+    # what a pipeline is to find: the crack, not the teeth's manufacturing accuracy
+    assert [row["fault.condition"] for row in rows] == [
+        "healthy" if row["crack_depth_m"] == 0.0 else "crack" for row in rows]
     assert len({(r.config["accuracy_seed"], r.config["noise_seed"]) for r in spec.runs}) == 105
 
 
@@ -469,6 +475,7 @@ def test_fault_cases_and_a_profile_file_run_as_the_stepper_runs_them(tmp_path, s
         "ok": 3, "failed": 0, "skipped": 0}
     rows = _manifest(tmp_path / "out")
     assert [r["fault.kind"] for r in rows] == ["healthy", "crack", "spall"]
+    assert [r["fault.condition"] for r in rows] == ["healthy", "crack", "spall"]
     for run, row in zip(spec.runs, rows, strict=True):
         from_mcap, _ = _waveforms(tmp_path / "out", row)
         assert np.array_equal(from_mcap, Stepper(run.config).advance(from_mcap.shape[0]))

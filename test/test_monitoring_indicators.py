@@ -2,7 +2,8 @@
 
 Gaussian noise: kurtosis = FM4 = 3, M6A = 15 (the normal distribution's 4th and 6th standardised
 moments); a sine: kurtosis 1.5, crest factor √2; FM0 of one mesh harmonic: 2; the sideband
-level factor of an amplitude-modulated mesh tone; the energy ratio of known components.
+level factor and the sideband amplitude of an amplitude-modulated mesh tone; the energy ratio
+of known components.
 """
 
 import math
@@ -52,6 +53,19 @@ def test_sideband_level_of_an_amplitude_modulated_mesh_tone(m):
     assert ind.sideband_level == pytest.approx(m / math.sqrt(0.5 + m * m / 4), rel=1e-9)
 
 
+@pytest.mark.parametrize("scale", [1.0, 1e-3])
+def test_sideband_amplitude_sums_the_orders_z_plus_minus_one_to_three(scale):
+    """A mesh tone modulated at shaft orders 1, 2, 3 and 4, (1 + Σ m_k cos kφ) cos Zφ, has
+    sidebands of m_k / 2 at Z ± k: the sum over k ≤ 3 is m_1 + m_2 + m_3, in the signal's
+    unit (the order-4 pair and the mesh tone left out); the level factor, a ratio, is
+    scale-free."""
+    m = {1: 0.3, 2: 0.2, 3: 0.1, 4: 0.4}
+    tsa = scale * (1 + sum(mk * np.cos(k * PHI) for k, mk in m.items())) * np.cos(TEETH * PHI)
+    big, ind = indicators(separate(tsa / scale, TEETH)), indicators(separate(tsa, TEETH))
+    assert ind.sideband_amplitude == pytest.approx(scale * (0.3 + 0.2 + 0.1), rel=1e-9)
+    assert ind.sideband_level == pytest.approx(big.sideband_level, rel=1e-9)
+
+
 def test_energy_ratio_is_rms_of_difference_over_rms_of_regular():
     tsa = 2.0 * np.cos(TEETH * PHI) + 0.3 * np.cos(7 * PHI) + 0.1 * np.cos((TEETH + 1) * PHI)
     ind = indicators(separate(tsa, TEETH))
@@ -79,8 +93,9 @@ def test_a_constant_signal_gives_nan_not_an_error(level):
     """Any constant (3.0 is exact in the FFT; 0.1 read kurtosis 1.0, crest factor 1.0 and
     sideband level 0 from round-off)."""
     ind = indicators(separate(np.full(POINTS, level), TEETH))
-    assert ind.rms == 0.0
-    assert all(math.isnan(getattr(ind, name)) for name in NAMES if name != "rms"), ind
+    amplitudes = ("rms", "sideband_amplitude")          # in the signal's unit: none
+    assert all(getattr(ind, name) == 0.0 for name in amplitudes), ind
+    assert all(math.isnan(getattr(ind, name)) for name in NAMES if name not in amplitudes), ind
 
 
 def test_a_tiny_tone_on_a_large_offset_is_not_taken_for_round_off():

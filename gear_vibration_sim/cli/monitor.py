@@ -59,6 +59,7 @@ from gear_vibration_sim.integrate import (
 )
 
 if TYPE_CHECKING:
+    from gear_vibration_sim.geometry import GearPair
     from gear_vibration_sim.monitoring import Block
 
 NAME = "monitor"
@@ -66,6 +67,19 @@ HELP = ("condition-monitoring indicators of a run (RMS, kurtosis, crest factor, 
         "M6A, energy ratio, sideband level), one CSV row per block of N revolutions of a gear")
 
 DEFAULT_REVOLUTIONS = 10
+HUNTING = "hunting"
+"""``--revolutions hunting``: the monitored gear's revolutions in one hunting period."""
+
+
+def revolutions_option(text: str) -> int | str:
+    """``--revolutions``: a whole number, or :data:`HUNTING`."""
+    if text == HUNTING:
+        return HUNTING
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is neither a whole number nor "
+                                         f"'{HUNTING}'") from None
 FORMATS = (".mcap", ".npz", ".csv", ".parquet")
 NUMBER_FORMAT = "%.10g"
 """How the CSV writes an indicator."""
@@ -85,9 +99,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--true-angle", action="store_true",
                         help="synchronise on the model's shaft angle <gear>_angle_rad instead "
                         "of the tachometer tacho_<gear> (the default when the run has one)")
-    parser.add_argument("--revolutions", metavar="N", type=int, default=DEFAULT_REVOLUTIONS,
+    parser.add_argument("--revolutions", metavar="N|hunting", type=revolutions_option,
+                        default=DEFAULT_REVOLUTIONS,
                         help=f"revolutions per block, averaged into one TSA (default "
-                        f"{DEFAULT_REVOLUTIONS})")
+                        f"{DEFAULT_REVOLUTIONS}); 'hunting': the gear's revolutions in one "
+                        "hunting period lcm(z1, z2), whose TSA removes the mate gear's "
+                        "per-tooth content exactly (31 for the default 19/31 driving gear)")
     parser.add_argument("--topic",
                         help="waveform topic of an MCAP recording (default /waveform, or the "
                              "file's one <namespace>/waveform: a fleet gearbox's)")
@@ -355,8 +372,9 @@ def run(args: argparse.Namespace) -> int:
     a recording's embedded profile files live in a temporary folder while it runs
     (:func:`read_run`).
     """
-    if args.revolutions < 1:
-        raise ParameterError("--revolutions", args.revolutions, "a whole number >= 1")
+    if args.revolutions != HUNTING and args.revolutions < 1:
+        raise ParameterError("--revolutions", args.revolutions,
+                             f"a whole number >= 1 or '{HUNTING}'")
     require_suffix("--out", args.out, ".csv")
     require_suffix("--plot", args.plot, ".png")
     with tempfile.TemporaryDirectory(prefix="gear-vibration-sim-monitor-") as folder:
@@ -376,6 +394,30 @@ class Monitored:
     channel: str
     teeth: int
     points: int
+    revolutions: int
+    """Revolutions per block."""
+
+
+def block_length(cfg: dict[str, Any], pair: GearPair, gear: str, revolutions: int | str) -> int:
+    """Revolutions per block of ``gear`` (``driving``, ``driven``) of ``pair``: ``revolutions``,
+    or with :data:`HUNTING` those of one hunting period lcm(z1, z2) (``mesh.hunting_cycles``).
+    Where the run's other gear has per-tooth content (its faults or accuracy grade:
+    ``mesh.table_cycles``) and a block is no whole number of the periods after which it meshes
+    alike with this gear's teeth, stderr says so: the TSA then keeps that content, reduced
+    only as the average over the block's revolutions does (~1/√N), beside this gear's.
+    """
+    from gear_vibration_sim import faults, mesh
+
+    teeth = pair.teeth_1 if gear == "driving" else pair.teeth_2
+    hunting = mesh.hunting_cycles(pair) // teeth
+    n = hunting if revolutions == HUNTING else int(revolutions)
+    content = math.lcm(mesh.table_cycles(pair, faults.Faults.from_config(cfg)), teeth) // teeth
+    if n % content:
+        print(f"gear-vibration-sim monitor: note: the other gear has per-tooth content (its "
+              f"faults or accuracy_grade) that repeats every {content} revolutions of the "
+              f"{gear} gear: blocks of {n} keep it in the TSA (reduced ~1/√{n}); "
+              f"--revolutions {HUNTING} ({hunting}) removes it", file=sys.stderr)
+    return n
 
 
 def indicators(path: Path, args: argparse.Namespace, profile_folder: Path) -> Monitored:
@@ -411,6 +453,7 @@ def indicators(path: Path, args: argparse.Namespace, profile_folder: Path) -> Mo
     cfg = run_config(recording, args)
     pair = GearPair.from_config(cfg)
     teeth = pair.teeth_1 if args.gear == "driving" else pair.teeth_2
+    revolutions = block_length(cfg, pair, args.gear, args.revolutions)
     angle, lost, after_cut = gear_angle(recording, source, cfg["tacho_jitter_s"])
     for lost_from, lost_to in lost:
         print(f"gear-vibration-sim monitor: note: {source} shows no smooth rotation from "
@@ -424,7 +467,7 @@ def indicators(path: Path, args: argparse.Namespace, profile_folder: Path) -> Mo
     if after_cut:        # the pulses before the first stretch were cut: a step's transient
         settle_s = max(settle_s, lost[0][1] + step_settle_s)
     whole = block_revolutions(time_s, angle, settle_s, step_settle_s)
-    if whole < args.revolutions:
+    if whole < revolutions:
         stretches = len(known_runs(angle))
         where = (f"in the longest of the {stretches} stretches of the run between steps of "
                  f"its speed or load (no block spans one; each stretch after one from "
@@ -435,7 +478,7 @@ def indicators(path: Path, args: argparse.Namespace, profile_folder: Path) -> Mo
         if whole == 0:
             raise GearVibrationError(f"{path}: no block can be made: the {args.gear} gear "
                                      f"turns no whole revolution {where} {settling}")
-        raise ParameterError("--revolutions", args.revolutions,
+        raise ParameterError("--revolutions", revolutions,
                              f"at most the {whole} whole revolutions of the {args.gear} gear "
                              f"{where} {settling}")
     fewest, most = revolution_samples(angle[time_s >= settle_s])
@@ -448,10 +491,11 @@ def indicators(path: Path, args: argparse.Namespace, profile_folder: Path) -> Mo
     points = points_per_revolution(most, teeth)
     load = (recording.column("load_torque_nm") if "load_torque_nm" in recording.channels
             else None)
-    blocks = monitor_signal(time_s, x, angle, teeth, args.revolutions, points,
+    blocks = monitor_signal(time_s, x, angle, teeth, revolutions, points,
                             settle_s=settle_s, step_settle_s=step_settle_s,
                             load_torque_nm=load)
-    return Monitored(blocks, np.array([b.values() for b in blocks]), channel, teeth, points)
+    return Monitored(blocks, np.array([b.values() for b in blocks]), channel, teeth, points,
+                     revolutions)
 
 
 def _monitor_run(args: argparse.Namespace, profile_folder: Path) -> int:
@@ -470,7 +514,7 @@ def _monitor_run(args: argparse.Namespace, profile_folder: Path) -> int:
             np.arange(found.points) * found.teeth / found.points, last.tsa, last.residual,
             unit=found.channel,
             title=f"{args.run.name}: {args.gear} gear ({found.teeth} teeth), {found.channel}, "
-                  f"{args.revolutions} revolutions per block")
+                  f"{found.revolutions} revolutions per block")
     with atomic_output(args.out) as tmp:
         np.savetxt(tmp, table, delimiter=",", header=",".join(FIELDS), comments="",
                    fmt=NUMBER_FORMAT)
@@ -485,9 +529,10 @@ def monitor_dataset(args: argparse.Namespace, profile_folder: Path) -> int:
     ``gear-vibration-sim dataset`` wrote it) monitored as one run is, into one table: per block
     the run's id, its labels (the manifest's factor and fault columns,
     ``datasets.label_columns``, as the manifest writes them) and the indicators. A run whose
-    row is not ``ok`` is skipped (stderr says so); each run's MCAP file is read only if it is
-    the one the manifest lists (size and SHA-256), else nothing is written. A run that cannot
-    be monitored stops the command, naming it.
+    row is not ``ok`` is skipped (stderr says so); every run's MCAP file is checked first to
+    be the one the manifest lists (size and SHA-256): one that is not stops the command before
+    any run is monitored, and so does a run that cannot be monitored, naming it; nothing is
+    written then.
     """
     from gear_vibration_sim import datasets
     from gear_vibration_sim.monitoring import FIELDS
@@ -506,15 +551,18 @@ def monitor_dataset(args: argparse.Namespace, profile_folder: Path) -> int:
     if not finished:
         raise GearVibrationError(f"{folder}: none of the {len(rows)} runs of its manifest is "
                                  "ok: nothing to monitor")
+    for row in finished:        # every file first: a changed one stops the command at once
+        mismatch = datasets.file_mismatch(folder, row, "mcap", row["mcap_file"])
+        if mismatch is not None:
+            raise GearVibrationError(f"{folder}: run {row['run_id']} ({row['mcap_file']}): "
+                                     f"{mismatch}")
     text = io.StringIO()
     writer = csv.writer(text, lineterminator="\n")
     writer.writerow(["run_id", *labels, *FIELDS])
+    blocks = 0
     for k, row in enumerate(finished, 1):
         run_id, name = row["run_id"], row["mcap_file"]
-        mismatch = datasets.file_mismatch(folder, row, "mcap", name)
         try:
-            if mismatch is not None:
-                raise GearVibrationError(mismatch)
             (profile_folder / run_id).mkdir()
             found = indicators(folder / name, args, profile_folder / run_id)
         except GearVibrationError as exc:
@@ -522,8 +570,18 @@ def monitor_dataset(args: argparse.Namespace, profile_folder: Path) -> int:
         for values in found.table:
             writer.writerow([run_id, *(row[c] for c in labels),
                              *(NUMBER_FORMAT % v for v in values)])
+        blocks += len(found.blocks)
         print(f"gear-vibration-sim monitor: run {k}/{len(finished)} {run_id}: "
-              f"{len(found.blocks)} blocks", file=sys.stderr)
+              f"{_count(len(found.blocks), 'block')}", file=sys.stderr)
     with atomic_output(args.out) as tmp:
         tmp.write_text(text.getvalue(), encoding="utf-8")
+    skipped = len(rows) - len(finished)
+    print(f"gear-vibration-sim monitor: {_count(blocks, 'block')} of "
+          f"{_count(len(finished), 'run')} into {args.out}"
+          + (f" ({skipped} not ok, skipped)" if skipped else ""), file=sys.stderr)
     return 0
+
+
+def _count(n: int, noun: str) -> str:
+    """``n`` and ``noun``, plural unless ``n`` is 1."""
+    return f"{n} {noun}{'' if n == 1 else 's'}"

@@ -25,6 +25,12 @@ papers' sums over N points):
 - ``sideband_level``: the *sideband level factor* of Lebold 2000: the sum of the peak
   amplitudes of the first-order sidebands Z − 1 and Z + 1 of the fundamental mesh order Z,
   over the standard deviation of the TSA.
+- ``sideband_amplitude``: the sum of the peak amplitudes of the orders Z ± k of the TSA,
+  k in :data:`SIDEBAND_ORDERS` (1, 2, 3; those below the Nyquist order), in the signal's
+  unit: the sidebands at GMF ± k f_shaft themselves (McFadden 1986: a local fault
+  modulates the mesh once per revolution), which grow with a fault where
+  ``sideband_level``, a ratio to the whole TSA's level, can stay flat (docs/faults.md,
+  "Signatures").
 
 A quantity divided by zero (a constant signal, no mesh harmonic, a noise-free mesh tone's
 difference signal: ``tsa.separate`` sets parts of round-off size to zero) is NaN or inf, not
@@ -40,11 +46,14 @@ import numpy as np
 
 from gear_vibration_sim.monitoring.tsa import Components, round_off_floor
 
+SIDEBAND_ORDERS = (1, 2, 3)
+"""The k of the sidebands Z ± k that ``sideband_amplitude`` sums."""
+
 
 @dataclass(frozen=True)
 class Indicators:
-    """The indicators of one block (module docstring); ``rms`` in the signal's unit, the rest
-    dimensionless.
+    """The indicators of one block (module docstring); ``rms`` and ``sideband_amplitude`` in
+    the signal's unit, the rest dimensionless.
     """
 
     rms: float
@@ -56,6 +65,7 @@ class Indicators:
     m6a: float
     energy_ratio: float
     sideband_level: float
+    sideband_amplitude: float
 
     def as_dict(self) -> dict[str, float]:
         """The indicators by name, in :data:`NAMES`' order (the indicator columns of
@@ -129,6 +139,13 @@ def sideband_level(c: Components) -> float:
     return _ratio(sum(c.sideband_amplitudes), rms(c.tsa))
 
 
+def sideband_amplitude(c: Components) -> float:
+    """Σ_k (P_{Z−k} + P_{Z+k}), k in :data:`SIDEBAND_ORDERS`, the orders below Nyquist."""
+    amplitude = c.order_amplitudes
+    orders = [c.teeth + s * k for k in SIDEBAND_ORDERS for s in (-1, 1)]
+    return float(sum(amplitude[n] for n in orders if 0 < n < amplitude.size))
+
+
 def indicators(c: Components, mean_residual_variance: float | None = None) -> Indicators:
     """Every indicator of one TSA. ``mean_residual_variance``: NA4's denominator, the mean
     residual m_2 over the run's blocks up to this one (None: this block's own, a run of one).
@@ -140,4 +157,5 @@ def indicators(c: Components, mean_residual_variance: float | None = None) -> In
                       fm4=normalised_moment(c.difference, 4),
                       na4=na4(c.residual, mean_residual_variance),
                       m6a=normalised_moment(c.difference, 6), energy_ratio=energy_ratio(c),
-                      sideband_level=sideband_level(c))
+                      sideband_level=sideband_level(c),
+                      sideband_amplitude=sideband_amplitude(c))

@@ -262,6 +262,9 @@ class Components:
     sideband_amplitudes: tuple[float, float]
     """Peak amplitudes of the orders Z − 1 and Z + 1 (first-order sidebands of the GMF)."""
     teeth: int
+    order_amplitudes: np.ndarray
+    """Peak amplitude of every order 0 ... points // 2 of the TSA (signal unit; parts of
+    round-off size 0)."""
 
 
 def check_resolution(points: int, teeth: int) -> None:
@@ -325,4 +328,5 @@ def separate(tsa: np.ndarray, teeth: int, shaft_orders: int = SHAFT_ORDERS) -> C
     amplitude = one_sided_amplitude(spectrum, points, points)
     amplitude[amplitude <= floor] = 0.0
     return Components(tsa, regular_signal, residual, difference, amplitude[mesh],
-                      (float(amplitude[teeth - 1]), float(amplitude[teeth + 1])), int(teeth))
+                      (float(amplitude[teeth - 1]), float(amplitude[teeth + 1])), int(teeth),
+                      amplitude)
