@@ -1,5 +1,5 @@
 """The ``dask.distributed`` side of a dataset (``datasets.execute``): the command's own local
-cluster, and how a task on a worker ends when the command is stopped.
+cluster, and how a task on one of its workers ends when the command is stopped.
 
 Imported only by :func:`gear_vibration_sim.datasets.execute` and, on the workers, by
 ``datasets.run_task``: importing it imports ``distributed``.
@@ -7,13 +7,18 @@ Imported only by :func:`gear_vibration_sim.datasets.execute` and, on the workers
 A terminal's Ctrl-C sends SIGINT to the whole foreground process group, the worker processes
 of a ``LocalCluster`` included; they would each print a ``KeyboardInterrupt`` traceback while
 the command itself stops them. So the workers of the command's own cluster ignore SIGINT
-(:class:`QuietStop`) and the command alone stops them: it closes the cluster, and each
-running task ends at its next published tick (:func:`ended_when_worker_closes`) instead of the
-worker being killed when its close times out (``distributed.nanny``: after 0.8 of its 5 s,
-with a warning). What the close logs (each cancelled task, a stopped worker, a worker's
-heartbeat to a scheduler already gone: warnings and tracebacks the stop makes on purpose) is
-dropped, in the command's process once its cluster closes and in each worker once it closes;
-the command says it stopped in one line.
+(:class:`QuietStop`, from the moment it is registered, before any task: a Ctrl-C while the
+cluster starts, its first second or two, still reaches the workers being born) and the command
+alone stops them. It closes the cluster, and each running task ends at its next published tick
+(:func:`ended_when_worker_closes`) instead of the worker being killed when its close times out
+(``distributed.nanny``: after 0.8 of its 5 s; a Parquet table being written and the files'
+hashes are finished first, within that time). What the close logs (each cancelled task, a
+stopped or killed worker, a worker's heartbeat to a scheduler already gone: warnings and
+tracebacks the stop makes on purpose) is dropped, in the command's process once its cluster
+closes and in each worker once it closes (:class:`QuietStop`); the command says it stopped in
+one line. A cluster the command only connects to (``--scheduler``) is left as it is: its
+workers' close (a retirement, an adaptive scale-down) is the scheduler's to handle, which
+reruns their tasks elsewhere.
 """
 
 from __future__ import annotations
@@ -28,18 +33,23 @@ from typing import Any
 from distributed import Client, LocalCluster, WorkerPlugin, get_worker
 from distributed.core import Status
 
-CLOSING = (Status.closing, Status.closing_gracefully, Status.closed)
-"""A worker's states once it closes."""
+CLOSING = (Status.closing, Status.closed)
+"""A worker's states once it closes (not ``closing_gracefully``: a retirement, which the
+scheduler may abort)."""
+
+_own_worker = False
+"""Whether this process is a worker of the command's own cluster (:class:`QuietStop`)."""
+
 
 class WorkerClosing(Exception):
-    """The dask worker running a task is closing (the command was stopped): the task ends."""
+    """The worker of the command's own cluster running a task is closing (the command was
+    stopped): the task ends (``datasets.run_task`` returns it as failed; the stopped command
+    records nothing of it).
+    """
 
 
 class _Closing(logging.Filter):
-    """Drops the records of ``distributed`` once the cluster closes (``closing()`` true): the
-    cancelled tasks, the stopped workers, a heartbeat to a scheduler already gone, which the
-    command's own stop makes on purpose and says in its one line.
-    """
+    """Drops the records of ``distributed`` once the cluster closes (``closing()`` true)."""
 
     def __init__(self, closing: Callable[[], bool]) -> None:
         super().__init__()
@@ -58,27 +68,29 @@ def _quiet_handlers(quiet: _Closing, add: bool = True) -> None:
 
 
 class QuietStop(WorkerPlugin):
-    """On each worker of the command's own cluster: SIGINT ignored and the worker's logs of
-    its own close dropped (module docstring).
+    """On each worker of the command's own cluster: SIGINT ignored, the worker's logs of its
+    own close dropped, and its tasks told they run there (:func:`ended_when_worker_closes`).
     """
 
     def setup(self, worker: Any) -> None:
-        """Ignore SIGINT and drop ``distributed``'s records once the worker closes (it runs in
-        the worker's event loop, the worker process's main thread, where a signal's handler
-        can be set).
+        """Ignore SIGINT (this runs in the worker's event loop, the worker process's main
+        thread, where a signal's handler can be set), drop ``distributed``'s records once the
+        worker closes, and mark the process as one of the command's own workers.
         """
+        global _own_worker
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         _quiet_handlers(_Closing(lambda: worker.status in CLOSING))
+        _own_worker = True
 
 
 def ended_when_worker_closes() -> Callable[[float, float], None] | None:
     """A ``ros.offline.record_run`` progress callback that raises :class:`WorkerClosing` once
-    the dask worker running this task closes (None outside a worker).
+    the worker of the command's own cluster running this task closes (None elsewhere: outside
+    a worker, or on a cluster the command only connects to).
     """
-    try:
-        worker = get_worker()
-    except ValueError:      # not running on a dask worker
+    if not _own_worker:
         return None
+    worker = get_worker()
 
     def check(_sim_s: float, _duration_s: float) -> None:
         if worker.status in CLOSING:
@@ -90,7 +102,7 @@ def ended_when_worker_closes() -> Callable[[float, float], None] | None:
 def connect(scheduler: str | None, workers: int | None) -> Iterator[Client]:
     """A client of the scheduler at ``scheduler``, or of a ``LocalCluster`` of ``workers``
     single-thread processes (default: one per core) made for the call, whose workers ignore
-    SIGINT and whose close, in every process, is not logged (:class:`QuietStop`); the cluster
+    SIGINT and whose close, in every process, is not logged (module docstring); the cluster
     is closed on exit.
     """
     own = scheduler is None
@@ -101,11 +113,12 @@ def connect(scheduler: str | None, workers: int | None) -> Iterator[Client]:
             _quiet_handlers(quiet)
             stack.callback(_quiet_handlers, quiet, False)       # last: the cluster is closed
             cluster = stack.enter_context(LocalCluster(
-                n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                dashboard_address=":0"))
+                n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                processes=True, dashboard_address=":0"))
+            stack.callback(stopping.__setitem__, 0, True)      # before the cluster's close
             scheduler = cluster.scheduler_address
         client = stack.enter_context(Client(scheduler))
         if own:
+            stack.callback(stopping.__setitem__, 0, True)      # before the client's close
             client.register_plugin(QuietStop(), name="gear-vibration-sim-quiet-stop")
-            stack.callback(stopping.__setitem__, 0, True)      # first: the close begins
         yield client

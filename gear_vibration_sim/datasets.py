@@ -45,6 +45,7 @@ import itertools
 import json
 import math
 import os
+import re
 import sys
 import time
 import traceback
@@ -77,6 +78,8 @@ RESERVED_COLUMNS = ("run_id", "status", "wall_s", "error",
                     *(f"{kind}{suffix}" for kind in FORMATS for suffix in FILE_COLUMNS))
 """Manifest columns that are not factors: a ``cases`` factor may not be named so."""
 RUNS_FOLDER = "runs"
+RUN_ID = re.compile(r"[0-9a-f]{16}")
+"""A run id as :func:`run_id` makes it."""
 HASH_CHUNK = 1 << 20
 
 
@@ -484,7 +487,14 @@ def load_spec(path: str | Path, fmt: str | None = None) -> Spec:
 def file_names(run: Run, fmt: str) -> dict[str, str]:
     """The run's files relative to the dataset folder, by kind (``mcap``, ``parquet``)."""
     kinds = ("mcap",) if fmt == "mcap" else ("mcap", fmt)
-    return {kind: f"{RUNS_FOLDER}/{run.run_id}.{kind}" for kind in kinds}
+    return {kind: run_file(run.run_id, kind) for kind in kinds}
+
+
+def run_file(run_id: str, kind: str) -> str:
+    """The file of kind ``kind`` (``mcap``, ``parquet``) of run ``run_id``, relative to the
+    dataset folder.
+    """
+    return f"{RUNS_FOLDER}/{run_id}.{kind}"
 
 
 def sha256(path: str | Path) -> str:
@@ -543,11 +553,19 @@ def manifest_row(spec: Spec, run: Run, result: Mapping[str, Any]) -> dict[str, A
 
 
 def _manifest_table(folder: str | Path) -> tuple[list[str], list[dict[str, str]]]:
-    """The columns and rows of ``folder/manifest.csv`` (``FileNotFoundError`` if none)."""
-    with open(Path(folder) / MANIFEST, newline="", encoding="utf-8") as f:
-        reader = csv.DictReader(f)
-        rows = list(reader)
-        return list(reader.fieldnames or []), rows
+    """The columns and rows of ``folder/manifest.csv`` (``FileNotFoundError`` if none; a
+    UTF-8 byte-order mark, which a spreadsheet's re-save adds, is read past); a file that is
+    no UTF-8 CSV raises :class:`GearVibrationError` saying so.
+    """
+    path = Path(folder) / MANIFEST
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as f:
+            reader = csv.DictReader(f)
+            rows = list(reader)
+            return list(reader.fieldnames or []), rows
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise GearVibrationError(f"{path} is not a manifest as 'gear-vibration-sim dataset' "
+                                 f"writes it (UTF-8 CSV): {exc}") from None
 
 
 def read_manifest(folder: str | Path) -> dict[str, dict[str, str]]:
@@ -634,18 +652,28 @@ def label_columns(columns: list[str]) -> list[str]:
 
 def recorded_runs(folder: str | Path) -> tuple[list[str], list[dict[str, str]]]:
     """The columns and the rows (in run order) of the manifest of the dataset in ``folder``, as
-    :func:`execute` wrote it; raises :class:`GearVibrationError` if it has none.
+    :func:`execute` wrote it; raises :class:`GearVibrationError` if it has none, lacks a
+    column ``run_id``, ``status`` or ``mcap_file``, or lists a run id that is none or twice.
     """
     try:
         columns, rows = _manifest_table(folder)
     except FileNotFoundError:
         raise GearVibrationError(f"{folder} is a folder without {MANIFEST}: not a dataset as "
                                  "'gear-vibration-sim dataset' writes it") from None
+    path = Path(folder) / MANIFEST
     missing = [c for c in ("run_id", "status", "mcap_file") if c not in columns]
     if missing:
-        raise GearVibrationError(f"{Path(folder) / MANIFEST} has no column "
-                                 f"{', '.join(missing)}: not a manifest "
+        raise GearVibrationError(f"{path} has no column {', '.join(missing)}: not a manifest "
                                  "as 'gear-vibration-sim dataset' writes it")
+    seen: set[str] = set()
+    for line, row in enumerate(rows, 2):
+        rid = row["run_id"]
+        if not RUN_ID.fullmatch(rid or ""):
+            raise GearVibrationError(f"{path}, line {line}: run_id {rid!r} is no run id "
+                                     "(16 hex digits, as 'gear-vibration-sim dataset' writes)")
+        if rid in seen:
+            raise GearVibrationError(f"{path}, line {line}: run_id {rid} is listed twice")
+        seen.add(rid)
     return columns, rows
 
 

@@ -810,3 +810,58 @@ def test_a_dataset_run_not_ok_is_skipped_and_a_changed_file_refused(dataset, tmp
     assert "without manifest.csv" in capsys.readouterr().err
     assert main(["monitor", str(source), *options, "--plot", str(tmp_path / "p.png")]) == 2
     assert "--plot" in capsys.readouterr().err and not out.exists()
+
+
+def _edited_copy(source: Path, folder: Path, edit) -> Path:
+    """A copy of the dataset ``source`` whose manifest text is ``edit(text)``."""
+    import shutil
+
+    shutil.copytree(source, folder)
+    manifest = folder / "manifest.csv"
+    manifest.write_bytes(edit(manifest.read_text()).encode("utf-8") if callable(edit)
+                         else edit)
+    return folder
+
+
+def test_a_label_named_as_an_indicator_is_the_runs_and_a_bom_is_read(dataset, tmp_path):
+    """A factor named as an indicator column (a cases factor 'rms', a factor load_torque_nm
+    beside the block's mean load) gets 'run.' before it: the table's columns stay distinct
+    (two columns load_torque_nm, an outside review); a manifest re-saved with a byte-order
+    mark reads the same."""
+    source, _ = dataset
+    folder = _edited_copy(source, tmp_path / "d", lambda t: "\ufeff" + t.replace(
+        ",fault,", ",rms,", 1))
+    out = tmp_path / "out.csv"
+    assert main(["monitor", str(folder), "--gear", "driving", "--revolutions", "2",
+                 "--out", str(out)]) == 0
+    header = out.read_text().splitlines()[0].split(",")
+    assert len(header) == len(set(header))
+    assert header[:2] == ["run_id", "run.rms"] and "rms" in header[2:]
+    assert {r["run.rms"] for r in _rows(out)} == {"healthy", "crack"}
+
+
+@pytest.mark.parametrize("edit, words", [
+    (lambda t: t.replace("runs/", "../", 1), "the manifest lists '../"),
+    (lambda t: "\n".join([*t.splitlines(), t.splitlines()[1]]) + "\n", "is listed twice"),
+    (lambda t: t.replace(t.splitlines()[1].split(",")[0], "../escape", 1), "is no run id"),
+    (b"run_id,status\n\xff\xfe\n", "UTF-8 CSV"),
+])
+def test_a_manifest_that_was_edited_is_refused_naming_the_line(dataset, tmp_path, capsys, edit,
+                                                               words):
+    """A manifest pointing a run at another file, listing a run twice, with a run id that is
+    none (a path: it made a folder outside the temporary one, an outside review), or no UTF-8
+    (a traceback): exit 2 saying so, nothing written."""
+    source, _ = dataset
+    folder = _edited_copy(source, tmp_path / "d", edit)
+    out = tmp_path / "out.csv"
+    assert main(["monitor", str(folder), "--gear", "driving", "--revolutions", "2",
+                 "--out", str(out)]) == 2
+    assert words in capsys.readouterr().err and not out.exists()
+    assert not (tmp_path.parent / "escape").exists()
+
+
+def test_a_run_that_does_not_exist_names_both_forms(tmp_path, capsys):
+    assert main(["monitor", str(tmp_path / "nope"), "--gear", "driving",
+                 "--out", str(tmp_path / "out.csv")]) == 2
+    assert ("no such dataset folder (nor a run: a file ending in .mcap, .npz, .csv, .parquet)"
+            in capsys.readouterr().err)

@@ -672,7 +672,7 @@ def test_a_stopped_command_leaves_no_temporary_file_and_says_one_line(tmp_path, 
         else:
             proc.send_signal(signum)      # the command alone, not its workers' group
         _, err = proc.communicate(timeout=120)
-        deadline = time.monotonic() + 30.0        # the workers end after the command
+        deadline = time.monotonic() + 10.0        # the workers end after the command
         while (left := _running_in_group(proc.pid)) and time.monotonic() < deadline:
             time.sleep(0.1)
     finally:
@@ -685,6 +685,29 @@ def test_a_stopped_command_leaves_no_temporary_file_and_says_one_line(tmp_path, 
                                     f"{'interrupted' if group else 'terminated (SIGTERM)'}"]
     assert _leftovers(out) == []
     assert [r["status"] for r in _manifest(out)] == ["pending", "pending"]
+
+
+def _ends_when_closing() -> bool:
+    from gear_vibration_sim.cluster import ended_when_worker_closes
+
+    return ended_when_worker_closes() is not None
+
+
+def test_only_the_commands_own_workers_end_their_tasks_when_they_close(scheduler):
+    """A task checks its worker's close only on the command's own cluster (cluster.connect):
+    on a cluster it only connects to, a worker's close (a retirement the scheduler may abort,
+    an adaptive scale-down) is the scheduler's to handle (its runs were recorded failed, an
+    outside review)."""
+    from dask.distributed import Client
+
+    from gear_vibration_sim.cluster import connect
+
+    with Client(scheduler) as client:
+        assert client.submit(_ends_when_closing, pure=False).result() is False
+    with connect(scheduler, None) as client:
+        assert client.submit(_ends_when_closing, pure=False).result() is False
+    with connect(None, 1) as client:
+        assert client.submit(_ends_when_closing, pure=False).result() is True
 
 
 def test_killed_command_leaves_nothing_taken_as_finished_and_resumes(tmp_path, capsys):

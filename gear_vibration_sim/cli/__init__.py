@@ -87,7 +87,12 @@ def _catch_stopping_signals() -> dict[int, Any]:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
-    args = build_parser().parse_args(argv)
+    try:
+        parser = build_parser()         # imports every command's module: a second or so
+    except KeyboardInterrupt:
+        print("gear-vibration-sim: interrupted", file=sys.stderr)
+        return 128 + signal.SIGINT
+    args = parser.parse_args(argv)
     in_main = threading.current_thread() is threading.main_thread()
     previous = _catch_stopping_signals() if in_main else {}
     try:

@@ -377,6 +377,9 @@ def run(args: argparse.Namespace) -> int:
                              f"a whole number >= 1 or '{HUNTING}'")
     require_suffix("--out", args.out, ".csv")
     require_suffix("--plot", args.plot, ".png")
+    if not args.run.exists() and not args.run.suffix:      # a file's suffix is checked below
+        raise GearVibrationError(f"{args.run}: no such dataset folder (nor a run: a file "
+                                 f"ending in {', '.join(FORMATS)})")
     with tempfile.TemporaryDirectory(prefix="gear-vibration-sim-monitor-") as folder:
         if args.run.is_dir():
             return monitor_dataset(args, Path(folder))
@@ -528,7 +531,8 @@ def monitor_dataset(args: argparse.Namespace, profile_folder: Path) -> int:
     """Every finished run of the dataset in the folder ``args.run`` (its ``manifest.csv``, as
     ``gear-vibration-sim dataset`` wrote it) monitored as one run is, into one table: per block
     the run's id, its labels (the manifest's factor and fault columns,
-    ``datasets.label_columns``, as the manifest writes them) and the indicators. A run whose
+    ``datasets.label_columns``, as the manifest writes them; one named as an indicator column,
+    ``run.<name>``) and the indicators. A run whose
     row is not ``ok`` is skipped (stderr says so); every run's MCAP file is checked first to
     be the one the manifest lists (size and SHA-256): one that is not stops the command before
     any run is monitored, and so does a run that cannot be monitored, naming it; nothing is
@@ -543,6 +547,9 @@ def monitor_dataset(args: argparse.Namespace, profile_folder: Path) -> int:
     folder = args.run
     columns, rows = datasets.recorded_runs(folder)
     labels = datasets.label_columns(columns)
+    # a label named as an indicator column (a factor load_torque_nm beside the block's mean
+    # load, a cases factor named rms) is the run's: "run.<name>"
+    names = [f"run.{c}" if c in FIELDS or c == "run_id" else c for c in labels]
     finished = [row for row in rows if row["status"] == "ok"]
     for row in rows:
         if row["status"] != "ok":
@@ -552,16 +559,16 @@ def monitor_dataset(args: argparse.Namespace, profile_folder: Path) -> int:
         raise GearVibrationError(f"{folder}: none of the {len(rows)} runs of its manifest is "
                                  "ok: nothing to monitor")
     for row in finished:        # every file first: a changed one stops the command at once
-        mismatch = datasets.file_mismatch(folder, row, "mcap", row["mcap_file"])
+        name = datasets.run_file(row["run_id"], "mcap")
+        mismatch = datasets.file_mismatch(folder, row, "mcap", name)
         if mismatch is not None:
-            raise GearVibrationError(f"{folder}: run {row['run_id']} ({row['mcap_file']}): "
-                                     f"{mismatch}")
+            raise GearVibrationError(f"{folder}: run {row['run_id']} ({name}): {mismatch}")
     text = io.StringIO()
     writer = csv.writer(text, lineterminator="\n")
-    writer.writerow(["run_id", *labels, *FIELDS])
+    writer.writerow(["run_id", *names, *FIELDS])
     blocks = 0
     for k, row in enumerate(finished, 1):
-        run_id, name = row["run_id"], row["mcap_file"]
+        run_id, name = row["run_id"], datasets.run_file(row["run_id"], "mcap")
         try:
             (profile_folder / run_id).mkdir()
             found = indicators(folder / name, args, profile_folder / run_id)
