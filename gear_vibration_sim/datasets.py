@@ -382,11 +382,11 @@ def parse_spec(doc: Any, spec_dir: str | Path = ".", fmt: str | None = None) -> 
             raise ParameterError(f"factors.{name}", sorted(values), faults.ONE_ANGLE)
         if (len(values) > 1
                 and not any(faults.changes_the_fault(r.config, name, values) for r in runs)):
-            sizes = faults.size_fields_of(name)
+            sizes = " and ".join(faults.missing_sizes(runs[0].config, name))
             raise ParameterError(f"factors.{name}", sorted(values), "values that change the "
                                  f"fault: in every run {name} alone makes no fault (set the "
-                                 f"fault's size too: {' or '.join(sizes)} above 0); the runs "
-                                 "would be identical")
+                                 f"fault's size too: {sizes} above 0); the runs would be "
+                                 "identical")
     _refuse_relabelled(runs)
     first: dict[str, int] = {}
     for i, r in enumerate(runs):
@@ -510,12 +510,14 @@ def fault_labels(config: Mapping[str, Any]) -> dict[str, Any]:
     """The ground truth of a run: ``kind`` (the kinds of ``faults.kinds`` joined by ``+``,
     ``healthy`` for none), ``condition`` (``faults.condition``: those kinds but the teeth's
     manufacturing accuracy, ``healthy`` for none: what a pipeline is to find),
+    ``condition_driving`` and ``condition_driven`` (those on each gear's teeth),
     ``summary`` (``faults.describe``, as the node's diagnostics), then the value of every
     parameter of the schema group :data:`FAULT_GROUP`.
     """
     present = faults.Faults.from_config(config)
     return {"kind": "+".join(faults.kinds(present)) or "healthy",
             "condition": faults.condition(present),
+            **{f"condition_{gear}": faults.condition(present, gear) for gear in faults.GEARS},
             "summary": faults.describe(present),
             **{n: config[n] for n, p in params.SCHEMA.items() if p.group == FAULT_GROUP}}
 
@@ -569,11 +571,18 @@ def _manifest_table(folder: str | Path) -> tuple[list[str], list[dict[str, str]]
 
 
 def read_manifest(folder: str | Path) -> dict[str, dict[str, str]]:
-    """The rows of ``folder/manifest.csv`` by run id (empty if there is none)."""
+    """The rows of ``folder/manifest.csv`` by run id (empty if there is none); one without a
+    ``run_id`` column raises :class:`GearVibrationError`.
+    """
     try:
-        return {row["run_id"]: row for row in _manifest_table(folder)[1]}
+        columns, rows = _manifest_table(folder)
     except FileNotFoundError:
         return {}
+    if "run_id" not in columns:
+        raise GearVibrationError(f"{Path(folder) / MANIFEST} has no column run_id: not a "
+                                 "manifest as 'gear-vibration-sim dataset' writes it (write "
+                                 "the dataset to another folder)")
+    return {row["run_id"]: row for row in rows}
 
 
 def write_manifest(folder: str | Path, spec: Spec, rows: Mapping[str, Mapping[str, Any]]) -> None:

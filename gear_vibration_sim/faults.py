@@ -268,12 +268,25 @@ def kinds(faults: Faults) -> tuple[str, ...]:
     return tuple(labels(faults))
 
 
-def condition(faults: Faults) -> str:
+def _on_gear(faults: Faults, kind: str, gear: str) -> bool:
+    """Whether the fault ``kind`` (present) acts on the teeth of ``gear``."""
+    if kind in ("wear", "eccentricity"):
+        prefix = "wear_depth" if kind == "wear" else "eccentricity"
+        return getattr(faults, f"{prefix}_{gear}_m") > 0
+    return getattr(faults, f"{kind}_gear") == gear
+
+
+def condition(faults: Faults, gear: str | None = None) -> str:
     """The condition a CM pipeline is to find: the kinds present but ``accuracy`` (a gear's
-    manufacturing quality, which every real gear has, not a fault) joined by ``'+'``,
-    ``'healthy'`` for none (``datasets`` writes it as ``fault.condition``).
+    manufacturing quality, which every real gear has, not a fault), with ``gear``
+    (``driving``, ``driven``) only those on that gear's teeth, joined by ``'+'``,
+    ``'healthy'`` for none (``datasets`` writes them as ``fault.condition`` and
+    ``fault.condition_<gear>``: a gear's TSA over the hunting period holds its own faults, not
+    its mate's).
     """
-    return "+".join(k for k in kinds(faults) if k != "accuracy") or "healthy"
+    found = [k for k in kinds(faults) if k != "accuracy"
+             and (gear is None or _on_gear(faults, k, gear))]
+    return "+".join(found) or "healthy"
 
 
 def describe(faults: Faults) -> str:
@@ -284,11 +297,19 @@ def describe(faults: Faults) -> str:
     return "; ".join(labels(faults).values()) or "none"
 
 
-def size_fields_of(name: str) -> tuple[str, ...]:
-    """The :data:`SIZE_FIELDS` of the kind whose field ``name`` is (``accuracy_seed``:
-    ``accuracy_grade``); empty for a name of no kind.
+def missing_sizes(cfg: Mapping[str, Any], name: str) -> tuple[str, ...]:
+    """The size fields (:data:`SIZE_FIELDS`) still at 0 in ``cfg`` that the fault field
+    ``name`` needs above 0 to act, all of them (a spall needs its length and its width, an
+    eccentricity phase its gear's eccentricity, ``accuracy_seed`` the grade); empty for a
+    name of no kind.
     """
-    return next((SIZE_FIELDS[k] for k in KINDS if name.startswith(f"{k}_")), ())
+    for gear in GEARS:
+        if name == f"eccentricity_phase_{gear}_deg":
+            sizes: tuple[str, ...] = (f"eccentricity_{gear}_m",)
+            break
+    else:
+        sizes = next((SIZE_FIELDS[k] for k in KINDS if name.startswith(f"{k}_")), ())
+    return tuple(f for f in sizes if f != name and not cfg.get(f, 0) > 0)
 
 
 def changes_the_fault(cfg: Mapping[str, Any], name: str, values: Iterable[Any]) -> bool:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -166,15 +167,20 @@ def test_revolutions_neither_a_number_nor_hunting_is_an_argument_error(tmp_path,
         capsys.readouterr().err)
 
 
-@pytest.mark.parametrize("revolutions, blocks_of, noted", [
-    ("10", 10, True), ("hunting", 31, False), ("62", 62, False)])
-def test_blocks_short_of_the_mates_content_period_are_noted(tmp_path, capsys, revolutions,
-                                                            blocks_of, noted):
-    """With per-tooth content on the mate gear (ISO class 5: every tooth of both), a block
-    that is no whole number of hunting periods (31 revolutions of the 19-tooth driving gear)
-    keeps the driven gear's content in the driving gear's TSA: stderr says so and names
-    --revolutions hunting."""
-    cfg = params.updated(params.defaults(), {"accuracy_grade": 5})
+@pytest.mark.parametrize("faults, revolutions, blocks_of, noted", [
+    ({"accuracy_grade": 5}, "10", 10, True), ({"accuracy_grade": 5}, "hunting", 31, False),
+    ({"accuracy_grade": 5}, "62", 62, False),
+    ({"crack_gear": "driven", "crack_depth_m": 1e-3}, "10", 10, True),     # the mate's only
+    ({"crack_gear": "driving", "crack_depth_m": 1e-3}, "10", 10, False),   # its own only
+    ({"eccentricity_driven_m": 1e-5}, "10", 10, True)])
+def test_blocks_short_of_the_mates_content_period_are_noted(tmp_path, capsys, faults,
+                                                            revolutions, blocks_of, noted):
+    """With per-tooth content on the mate gear (ISO class 5: every tooth of both; a fault on
+    the driven gear), a block that is no whole number of hunting periods (31 revolutions of
+    the 19-tooth driving gear) keeps the driven gear's content in the driving gear's TSA:
+    stderr says so and names --revolutions hunting; the driving gear's own content is the
+    TSA's to keep."""
+    cfg = params.updated(params.defaults(), faults)
     run = write(tmp_path / "run.npz", *synthetic(seconds=3.0), config=cfg)
     out = tmp_path / "out.csv"
     assert main(["monitor", str(run), "--gear", "driving", "--revolutions", revolutions,
@@ -183,6 +189,11 @@ def test_blocks_short_of_the_mates_content_period_are_noted(tmp_path, capsys, re
     err = capsys.readouterr().err
     assert ("repeats every 31 revolutions of the driving gear" in err) is noted
     assert ("--revolutions hunting (31)" in err) is noted
+    short = write(tmp_path / "short.npz", *synthetic(seconds=1.0), config=cfg)
+    assert main(["monitor", str(short), "--gear", "driving", "--revolutions", "hunting",
+                 "--out", str(out)]) == 2
+    assert "'--revolutions' = 'hunting (31)' is not allowed: at most the" in (
+        capsys.readouterr().err)
 
 
 def test_teeth_come_from_the_files_configuration_or_set(tmp_path):
@@ -825,19 +836,19 @@ def _edited_copy(source: Path, folder: Path, edit) -> Path:
 
 def test_a_label_named_as_an_indicator_is_the_runs_and_a_bom_is_read(dataset, tmp_path):
     """A factor named as an indicator column (a cases factor 'rms', a factor load_torque_nm
-    beside the block's mean load) gets 'run.' before it: the table's columns stay distinct
-    (two columns load_torque_nm, an outside review); a manifest re-saved with a byte-order
-    mark reads the same."""
+    beside the block's mean load) gets 'run.' before it, again while it clashes (with a
+    factor named run.rms): the table's columns stay distinct (two columns load_torque_nm, an
+    outside review); a manifest re-saved with a byte-order mark reads the same."""
     source, _ = dataset
     folder = _edited_copy(source, tmp_path / "d", lambda t: "\ufeff" + t.replace(
-        ",fault,", ",rms,", 1))
+        ",fault,", ",rms,", 1).replace(",crack_depth_m,", ",run.rms,", 1))
     out = tmp_path / "out.csv"
     assert main(["monitor", str(folder), "--gear", "driving", "--revolutions", "2",
                  "--out", str(out)]) == 0
     header = out.read_text().splitlines()[0].split(",")
     assert len(header) == len(set(header))
-    assert header[:2] == ["run_id", "run.rms"] and "rms" in header[2:]
-    assert {r["run.rms"] for r in _rows(out)} == {"healthy", "crack"}
+    assert header[:3] == ["run_id", "run.run.rms", "run.rms"] and "rms" in header[3:]
+    assert {r["run.run.rms"] for r in _rows(out)} == {"healthy", "crack"}
 
 
 @pytest.mark.parametrize("edit, words", [
@@ -857,11 +868,11 @@ def test_a_manifest_that_was_edited_is_refused_naming_the_line(dataset, tmp_path
     assert main(["monitor", str(folder), "--gear", "driving", "--revolutions", "2",
                  "--out", str(out)]) == 2
     assert words in capsys.readouterr().err and not out.exists()
-    assert not (tmp_path.parent / "escape").exists()
+    assert not (Path(tempfile.gettempdir()) / "escape").exists()   # beside the temporary one
 
 
 def test_a_run_that_does_not_exist_names_both_forms(tmp_path, capsys):
     assert main(["monitor", str(tmp_path / "nope"), "--gear", "driving",
                  "--out", str(tmp_path / "out.csv")]) == 2
-    assert ("no such dataset folder (nor a run: a file ending in .mcap, .npz, .csv, .parquet)"
-            in capsys.readouterr().err)
+    assert ("no such dataset folder, nor a run: a file name ending in .mcap, .npz, .csv or "
+            ".parquet" in capsys.readouterr().err)

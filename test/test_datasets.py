@@ -329,7 +329,7 @@ def test_a_fault_factor_that_makes_no_fault_is_refused(factors, name):
     with pytest.raises(ParameterError) as err:
         datasets.parse_spec({"duration_s": 1, "runs": runs, "factors": factors})
     assert err.value.name == f"factors.{name}" and "change the fault" in err.value.allowed
-    sizes = {"spall_length_m": "spall_length_m or spall_width_ratio above 0",
+    sizes = {"spall_length_m": "spall_width_ratio above 0",          # the length is > 0
              "accuracy_seed": "accuracy_grade above 0"}[name]
     assert f"set the fault's size too: {sizes}" in err.value.allowed     # what to set
     fine = {**factors, "spall_width_ratio": {"values": [0.5]}, "accuracy_grade": {
@@ -685,6 +685,17 @@ def test_a_stopped_command_leaves_no_temporary_file_and_says_one_line(tmp_path, 
                                     f"{'interrupted' if group else 'terminated (SIGTERM)'}"]
     assert _leftovers(out) == []
     assert [r["status"] for r in _manifest(out)] == ["pending", "pending"]
+
+
+def test_a_manifest_without_run_ids_stops_the_command_naming_it(tmp_path, capsys):
+    """A folder whose manifest.csv is no dataset's (no run_id column): exit 2 before any
+    cluster starts, naming the file (a KeyError traceback, an outside review)."""
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(yaml.safe_dump({**SMALL, "format": "mcap"}))
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "manifest.csv").write_text("foo,bar\n1,2\n")
+    assert main(["dataset", str(spec), "--out", str(tmp_path / "out")]) == 2
+    assert "manifest.csv has no column run_id" in capsys.readouterr().err
 
 
 def _ends_when_closing() -> bool:

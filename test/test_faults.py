@@ -589,3 +589,35 @@ def test_crack_in_the_ring_is_refused():
     p = GearPair.from_config(config(pair="internal"))
     with pytest.raises(ParameterError, match="crack_gear"):
         F.Faults(crack_gear="driven", crack_depth_m=1e-3).checked(p)
+
+
+@pytest.mark.parametrize("cfg, pair, driving, driven", [
+    ({}, "healthy", "healthy", "healthy"),
+    ({"accuracy_grade": 5}, "healthy", "healthy", "healthy"),      # every gear has deviations
+    ({"crack_gear": "driven", "crack_depth_m": 1e-3, "accuracy_grade": 5}, "crack", "healthy",
+     "crack"),
+    ({"spall_length_m": 1e-3, "spall_width_ratio": 0.5, "wear_depth_driven_m": 1e-6},
+     "spall+wear", "spall", "wear"),
+    ({"eccentricity_driven_m": 1e-5, "breakage_ratio": 0.2}, "breakage+eccentricity",
+     "breakage", "eccentricity"),
+])
+def test_the_condition_is_what_a_pipeline_finds_on_the_pair_and_on_each_gear(cfg, pair, driving,
+                                                                             driven):
+    """The kinds present but the teeth's manufacturing accuracy, on the pair and on the teeth
+    of each gear (a driven gear's crack is no condition of the driving gear's TSA)."""
+    present = F.Faults.from_config(cfg)
+    assert F.condition(present) == pair
+    assert (F.condition(present, "driving"), F.condition(present, "driven")) == (driving, driven)
+
+
+@pytest.mark.parametrize("cfg, name, missing", [
+    ({}, "spall_tooth", ("spall_length_m", "spall_width_ratio")),     # a spall needs both
+    ({"spall_length_m": 1e-3}, "spall_length_m", ("spall_width_ratio",)),
+    ({"eccentricity_driven_m": 1e-5}, "eccentricity_phase_driving_deg",
+     ("eccentricity_driving_m",)),
+    ({}, "accuracy_seed", ("accuracy_grade",)),
+    ({"crack_depth_m": 1e-3}, "crack_tooth", ()),
+    ({}, "speed_rpm", ()),
+])
+def test_missing_sizes_are_those_still_zero_that_the_field_needs(cfg, name, missing):
+    assert F.missing_sizes(cfg, name) == missing

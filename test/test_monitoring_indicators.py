@@ -66,6 +66,20 @@ def test_sideband_amplitude_sums_the_orders_z_plus_minus_one_to_three(scale):
     assert ind.sideband_level == pytest.approx(big.sideband_level, rel=1e-9)
 
 
+def test_sideband_amplitude_leaves_out_the_nyquist_order_and_the_shaft_orders():
+    """On 128 points a mesh order of 62 has Z + 2 = 64 at the Nyquist order, whose bin reads
+    a sine as 0 and a cosine in full: left out, as Z + 3 beyond it; with 5 teeth Z − 2 and
+    Z − 3 are shaft orders 3 and 2, the regular signal's (an outside review)."""
+    phi = 2 * math.pi * np.arange(128) / 128
+    mesh = np.cos(62 * phi)
+    for phase in (0.0, math.pi / 2, math.pi / 3):
+        edge = indicators(separate(mesh + 0.1 * np.cos(64 * phi + phase) + 0.2 * np.cos(
+            61 * phi), 62))
+        assert edge.sideband_amplitude == pytest.approx(0.2, rel=1e-9)
+    small = np.cos(5 * PHI) + 0.5 * np.cos(2 * PHI) + 0.3 * np.cos(4 * PHI)
+    assert indicators(separate(small, 5)).sideband_amplitude == pytest.approx(0.3, rel=1e-9)
+
+
 def test_energy_ratio_is_rms_of_difference_over_rms_of_regular():
     tsa = 2.0 * np.cos(TEETH * PHI) + 0.3 * np.cos(7 * PHI) + 0.1 * np.cos((TEETH + 1) * PHI)
     ind = indicators(separate(tsa, TEETH))

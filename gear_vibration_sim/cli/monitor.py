@@ -63,8 +63,9 @@ if TYPE_CHECKING:
     from gear_vibration_sim.monitoring import Block
 
 NAME = "monitor"
-HELP = ("condition-monitoring indicators of a run (RMS, kurtosis, crest factor, FM0, FM4, NA4, "
-        "M6A, energy ratio, sideband level), one CSV row per block of N revolutions of a gear")
+HELP = ("condition-monitoring indicators of a run or of a dataset's runs (RMS, kurtosis, crest "
+        "factor, FM0, FM4, NA4, M6A, energy ratio, sideband level and amplitude), one CSV row "
+        "per block of N revolutions of a gear")
 
 DEFAULT_REVOLUTIONS = 10
 HUNTING = "hunting"
@@ -377,9 +378,10 @@ def run(args: argparse.Namespace) -> int:
                              f"a whole number >= 1 or '{HUNTING}'")
     require_suffix("--out", args.out, ".csv")
     require_suffix("--plot", args.plot, ".png")
-    if not args.run.exists() and not args.run.suffix:      # a file's suffix is checked below
-        raise GearVibrationError(f"{args.run}: no such dataset folder (nor a run: a file "
-                                 f"ending in {', '.join(FORMATS)})")
+    if not args.run.exists() and args.run.suffix.lower() not in FORMATS:
+        listed = ", ".join(FORMATS[:-1]) + " or " + FORMATS[-1]
+        raise GearVibrationError(f"{args.run}: no such dataset folder, nor a run: a file name "
+                                 f"ending in {listed}")
     with tempfile.TemporaryDirectory(prefix="gear-vibration-sim-monitor-") as folder:
         if args.run.is_dir():
             return monitor_dataset(args, Path(folder))
@@ -401,13 +403,15 @@ class Monitored:
     """Revolutions per block."""
 
 
-def block_length(cfg: dict[str, Any], pair: GearPair, gear: str, revolutions: int | str) -> int:
+def block_length(cfg: dict[str, Any], pair: GearPair, gear: str, revolutions: int | str,
+                 said: set[str]) -> int:
     """Revolutions per block of ``gear`` (``driving``, ``driven``) of ``pair``: ``revolutions``,
     or with :data:`HUNTING` those of one hunting period lcm(z1, z2) (``mesh.hunting_cycles``).
-    Where the run's other gear has per-tooth content (its faults or accuracy grade:
-    ``mesh.table_cycles``) and a block is no whole number of the periods after which it meshes
-    alike with this gear's teeth, stderr says so: the TSA then keeps that content, reduced
-    only as the average over the block's revolutions does (~1/√N), beside this gear's.
+    Where the run's other gear has per-tooth content (its faults or accuracy grade in ``cfg``,
+    the run's starting configuration: ``mesh.table_cycles``) and a block is no whole number of
+    the periods after which it meshes alike with this gear's teeth, stderr says so, once for
+    the notes in ``said`` (a dataset's runs share them): the TSA then keeps that content,
+    reduced only as the average over the block's revolutions does (~1/√N), beside this gear's.
     """
     from gear_vibration_sim import faults, mesh
 
@@ -415,18 +419,21 @@ def block_length(cfg: dict[str, Any], pair: GearPair, gear: str, revolutions: in
     hunting = mesh.hunting_cycles(pair) // teeth
     n = hunting if revolutions == HUNTING else int(revolutions)
     content = math.lcm(mesh.table_cycles(pair, faults.Faults.from_config(cfg)), teeth) // teeth
-    if n % content:
-        print(f"gear-vibration-sim monitor: note: the other gear has per-tooth content (its "
-              f"faults or accuracy_grade) that repeats every {content} revolutions of the "
-              f"{gear} gear: blocks of {n} keep it in the TSA (reduced ~1/√{n}); "
-              f"--revolutions {HUNTING} ({hunting}) removes it", file=sys.stderr)
+    note = (f"gear-vibration-sim monitor: note: the other gear has per-tooth content (its "
+            f"faults or accuracy_grade) that repeats every {content} revolutions of the {gear} "
+            f"gear: blocks of {n} keep it in the TSA (reduced ~1/√{n}); --revolutions "
+            f"{HUNTING} ({hunting}) removes it")
+    if n % content and note not in said:
+        print(note, file=sys.stderr)
+        said.add(note)
     return n
 
 
-def indicators(path: Path, args: argparse.Namespace, profile_folder: Path) -> Monitored:
+def indicators(path: Path, args: argparse.Namespace, profile_folder: Path,
+               said: set[str] | None = None) -> Monitored:
     """The indicator blocks of the run at ``path`` with the command's options (module
     docstring): its angle, its cuts at steps, its settled revolutions in blocks of
-    ``args.revolutions``.
+    ``args.revolutions`` (:func:`block_length`'s note once for the notes ``said``).
     """
     from gear_vibration_sim.geometry import GearPair
     from gear_vibration_sim.monitoring import monitor_signal
@@ -456,7 +463,8 @@ def indicators(path: Path, args: argparse.Namespace, profile_folder: Path) -> Mo
     cfg = run_config(recording, args)
     pair = GearPair.from_config(cfg)
     teeth = pair.teeth_1 if args.gear == "driving" else pair.teeth_2
-    revolutions = block_length(cfg, pair, args.gear, args.revolutions)
+    revolutions = block_length(cfg, pair, args.gear, args.revolutions,
+                               set() if said is None else said)
     angle, lost, after_cut = gear_angle(recording, source, cfg["tacho_jitter_s"])
     for lost_from, lost_to in lost:
         print(f"gear-vibration-sim monitor: note: {source} shows no smooth rotation from "
@@ -481,7 +489,8 @@ def indicators(path: Path, args: argparse.Namespace, profile_folder: Path) -> Mo
         if whole == 0:
             raise GearVibrationError(f"{path}: no block can be made: the {args.gear} gear "
                                      f"turns no whole revolution {where} {settling}")
-        raise ParameterError("--revolutions", revolutions,
+        raise ParameterError("--revolutions", args.revolutions if revolutions == args.revolutions
+                             else f"{args.revolutions} ({revolutions})",
                              f"at most the {whole} whole revolutions of the {args.gear} gear "
                              f"{where} {settling}")
     fewest, most = revolution_samples(angle[time_s >= settle_s])
@@ -548,8 +557,13 @@ def monitor_dataset(args: argparse.Namespace, profile_folder: Path) -> int:
     columns, rows = datasets.recorded_runs(folder)
     labels = datasets.label_columns(columns)
     # a label named as an indicator column (a factor load_torque_nm beside the block's mean
-    # load, a cases factor named rms) is the run's: "run.<name>"
-    names = [f"run.{c}" if c in FIELDS or c == "run_id" else c for c in labels]
+    # load, a cases factor named rms) is the run's: "run.<name>", prefixed again while that
+    # clashes with another column
+    names: list[str] = []
+    for c in labels:
+        while c in FIELDS or c == "run_id" or c in names or c in labels[len(names) + 1:]:
+            c = f"run.{c}"
+        names.append(c)
     finished = [row for row in rows if row["status"] == "ok"]
     for row in rows:
         if row["status"] != "ok":
@@ -567,11 +581,12 @@ def monitor_dataset(args: argparse.Namespace, profile_folder: Path) -> int:
     writer = csv.writer(text, lineterminator="\n")
     writer.writerow(["run_id", *names, *FIELDS])
     blocks = 0
+    said: set[str] = set()
     for k, row in enumerate(finished, 1):
         run_id, name = row["run_id"], datasets.run_file(row["run_id"], "mcap")
         try:
             (profile_folder / run_id).mkdir()
-            found = indicators(folder / name, args, profile_folder / run_id)
+            found = indicators(folder / name, args, profile_folder / run_id, said)
         except GearVibrationError as exc:
             raise GearVibrationError(f"{folder}: run {run_id} ({name}): {exc}") from None
         for values in found.table:

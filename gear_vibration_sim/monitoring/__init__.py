@@ -7,7 +7,7 @@ angle of the monitored gear at each sample, and the gear's number of teeth.
 - :mod:`.tsa`: angular resampling, time-synchronous average, regular / residual / difference
   signals;
 - :mod:`.indicators`: RMS, kurtosis, crest factor, FM0, FM4, NA4, M6A, energy ratio, sideband
-  level (Zakrajsek et al., NASA TM-105950, 1993; Lebold et al., 2000);
+  level and amplitude (Zakrajsek et al., NASA TM-105950, 1993; Lebold et al., 2000);
 - :mod:`.blocks`: :class:`BlockMonitor`, the incremental pipeline (feed chunks of samples,
   get each block of N revolutions' indicators), used by ``gear-vibration-sim monitor``;
 - :mod:`.envelope`: band-passed Hilbert envelope spectrum;

@@ -26,11 +26,12 @@ papers' sums over N points):
   amplitudes of the first-order sidebands Z − 1 and Z + 1 of the fundamental mesh order Z,
   over the standard deviation of the TSA.
 - ``sideband_amplitude``: the sum of the peak amplitudes of the orders Z ± k of the TSA,
-  k in :data:`SIDEBAND_ORDERS` (1, 2, 3; those below the Nyquist order), in the signal's
-  unit: the sidebands at GMF ± k f_shaft themselves (McFadden 1986: a local fault
-  modulates the mesh once per revolution), which grow with a fault where
-  ``sideband_level``, a ratio to the whole TSA's level, can stay flat (docs/faults.md,
-  "Signatures").
+  k in :data:`SIDEBAND_ORDERS` (1, 2, 3; those above the shaft orders and below the Nyquist
+  order: all six unless the mesh order lies within 3 of the Nyquist order, as at the sample
+  rate's limit, or within 3 of the shaft orders), in the signal's unit: the sidebands at
+  GMF ± k f_shaft themselves (McFadden 1986: a local fault modulates the mesh once per
+  revolution), which grow with a fault where ``sideband_level``, a ratio to the whole TSA's
+  level, can stay flat (docs/faults.md, "Signatures").
 
 A quantity divided by zero (a constant signal, no mesh harmonic, a noise-free mesh tone's
 difference signal: ``tsa.separate`` sets parts of round-off size to zero) is NaN or inf, not
@@ -140,10 +141,14 @@ def sideband_level(c: Components) -> float:
 
 
 def sideband_amplitude(c: Components) -> float:
-    """Σ_k (P_{Z−k} + P_{Z+k}), k in :data:`SIDEBAND_ORDERS`, the orders below Nyquist."""
-    amplitude = c.order_amplitudes
+    """Σ_k (P_{Z−k} + P_{Z+k}), k in :data:`SIDEBAND_ORDERS`, over the orders above the shaft
+    orders (which belong to the regular signal) and below the Nyquist order (whose bin reads
+    only the cosine part of a tone: on 128 points order 64 of a sine reads 0).
+    """
+    points = c.tsa.size
     orders = [c.teeth + s * k for k in SIDEBAND_ORDERS for s in (-1, 1)]
-    return float(sum(amplitude[n] for n in orders if 0 < n < amplitude.size))
+    return float(sum(c.order_amplitudes[n] for n in orders
+                     if c.shaft_orders < n and 2 * n < points))
 
 
 def indicators(c: Components, mean_residual_variance: float | None = None) -> Indicators:

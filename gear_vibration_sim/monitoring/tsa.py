@@ -265,6 +265,8 @@ class Components:
     order_amplitudes: np.ndarray
     """Peak amplitude of every order 0 ... points // 2 of the TSA (signal unit; parts of
     round-off size 0)."""
+    shaft_orders: int
+    """The shaft orders 1 ... shaft_orders the regular signal holds."""
 
 
 def check_resolution(points: int, teeth: int) -> None:
@@ -329,4 +331,4 @@ def separate(tsa: np.ndarray, teeth: int, shaft_orders: int = SHAFT_ORDERS) -> C
     amplitude[amplitude <= floor] = 0.0
     return Components(tsa, regular_signal, residual, difference, amplitude[mesh],
                       (float(amplitude[teeth - 1]), float(amplitude[teeth + 1])), int(teeth),
-                      amplitude)
+                      amplitude, int(shaft_orders))
