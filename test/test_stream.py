@@ -311,15 +311,21 @@ def test_spectrum_of_the_last_second_shows_the_mesh_frequency():
 def test_diagnostics_label_the_run_with_its_faults():
     from gear_vibration_sim.faults import Faults, describe
 
-    def faults_value(cfg):
+    def values(cfg):
         (status,) = SensorStream(cfg).tick(1, diagnostics=True)[-1].message.status
-        return {kv.key: kv.value for kv in status.values}["faults"]
+        return {kv.key: kv.value for kv in status.values}
+
+    def faults_value(cfg):
+        return values(cfg)["faults"]
 
     assert faults_value(CFG) == "none" == describe(Faults())
     cracked = params.updated(CFG, {"crack_tooth": 3, "crack_depth_m": 1e-3,
                                    "accuracy_grade": 6, "accuracy_seed": 7})
     assert faults_value(cracked) == ("crack driving tooth 3 depth 1 mm at 45°; "
                                      "accuracy grade 6 seed 7")
+    # what each gear's monitor is to find: the crack on the driving gear's teeth only
+    assert (values(cracked)["condition_driving"], values(cracked)["condition_driven"]) == (
+        "crack", "healthy")
     worn = Faults(wear_depth_driven_m=1e-5, eccentricity_driving_m=2e-5,
                   eccentricity_phase_driving_deg=30.0, spall_gear="driven", spall_tooth=2,
                   spall_length_m=2e-3, spall_width_ratio=0.25, breakage_tooth=4,

@@ -167,7 +167,10 @@ class SensorStream:
                 points=max(self.monitor.points, live_views.monitor_points(cfg, speed)))
         if changed("channels"):
             self._select(integrate.selected_channels(cfg["channels"]))
-        self._faults = faults.describe(faults.Faults.from_config(cfg))
+        present = faults.Faults.from_config(cfg)
+        self._faults = {"faults": faults.describe(present),
+                        **{f"condition_{gear}": faults.condition(present, gear)
+                           for gear in faults.GEARS}}
 
     def _select(self, names: tuple[str, ...]) -> None:
         """Publish only the channels ``names`` (the ``channels`` parameter): the waveform's
@@ -461,7 +464,7 @@ class SensorStream:
                                        "adc_clipped_share": f"{clipped_share:.6f}",
                                        "numerical_health": "ok" if self.healthy else self.error,
                                        "recording": self.recording,
-                                       "faults": self._faults})
+                                       **self._faults})
         return Outgoing("/diagnostics", msg, t_ns)
 
     def update(self, cfg: Mapping[str, Any]) -> None:
