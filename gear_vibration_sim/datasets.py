@@ -382,11 +382,12 @@ def parse_spec(doc: Any, spec_dir: str | Path = ".", fmt: str | None = None) -> 
             raise ParameterError(f"factors.{name}", sorted(values), faults.ONE_ANGLE)
         if (len(values) > 1
                 and not any(faults.changes_the_fault(r.config, name, values) for r in runs)):
-            sizes = " and ".join(faults.missing_sizes(runs[0].config, name))
+            sizes = " and ".join(dict.fromkeys(
+                f for r in runs for f in faults.missing_sizes(r.config, name)))
+            set_too = f" (set the fault's size too: {sizes} above 0)" if sizes else ""
             raise ParameterError(f"factors.{name}", sorted(values), "values that change the "
-                                 f"fault: in every run {name} alone makes no fault (set the "
-                                 f"fault's size too: {sizes} above 0); the runs would be "
-                                 "identical")
+                                 f"fault: in every run {name} alone makes no fault{set_too}; "
+                                 "the runs would be identical")
     _refuse_relabelled(runs)
     first: dict[str, int] = {}
     for i, r in enumerate(runs):
@@ -662,7 +663,8 @@ def label_columns(columns: list[str]) -> list[str]:
 def recorded_runs(folder: str | Path) -> tuple[list[str], list[dict[str, str]]]:
     """The columns and the rows (in run order) of the manifest of the dataset in ``folder``, as
     :func:`execute` wrote it; raises :class:`GearVibrationError` if it has none, lacks a
-    column ``run_id``, ``status`` or ``mcap_file``, or lists a run id that is none or twice.
+    column ``run_id``, ``status`` or ``mcap_file``, has a column twice, or lists a run id that
+    is none or twice.
     """
     try:
         columns, rows = _manifest_table(folder)
@@ -674,6 +676,10 @@ def recorded_runs(folder: str | Path) -> tuple[list[str], list[dict[str, str]]]:
     if missing:
         raise GearVibrationError(f"{path} has no column {', '.join(missing)}: not a manifest "
                                  "as 'gear-vibration-sim dataset' writes it")
+    twice = sorted({c for c in columns if columns.count(c) > 1})
+    if twice:
+        raise GearVibrationError(f"{path} has the column {', '.join(twice)} twice: not a "
+                                 "manifest as 'gear-vibration-sim dataset' writes it")
     seen: set[str] = set()
     for line, row in enumerate(rows, 2):
         rid = row["run_id"]

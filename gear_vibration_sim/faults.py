@@ -301,14 +301,18 @@ def missing_sizes(cfg: Mapping[str, Any], name: str) -> tuple[str, ...]:
     """The size fields (:data:`SIZE_FIELDS`) still at 0 in ``cfg`` that the fault field
     ``name`` needs above 0 to act, all of them (a spall needs its length and its width, an
     eccentricity phase its gear's eccentricity, ``accuracy_seed`` the grade); empty for a
-    name of no kind.
+    size that acts alone (a crack's depth, a gear's wear or eccentricity) and a name of no
+    kind.
     """
     for gear in GEARS:
         if name == f"eccentricity_phase_{gear}_deg":
             sizes: tuple[str, ...] = (f"eccentricity_{gear}_m",)
             break
     else:
-        sizes = next((SIZE_FIELDS[k] for k in KINDS if name.startswith(f"{k}_")), ())
+        kind = next((k for k in KINDS if name.startswith(f"{k}_")), None)
+        if kind is None or (name in SIZE_FIELDS[kind] and kind != "spall"):
+            return ()           # a size of its own (a gear's wear, eccentricity): it acts
+        sizes = SIZE_FIELDS[kind]
     return tuple(f for f in sizes if f != name and not cfg.get(f, 0) > 0)
 
 

@@ -856,6 +856,7 @@ def test_a_label_named_as_an_indicator_is_the_runs_and_a_bom_is_read(dataset, tm
     (lambda t: "\n".join([*t.splitlines(), t.splitlines()[1]]) + "\n", "is listed twice"),
     (lambda t: t.replace(t.splitlines()[1].split(",")[0], "../escape", 1), "is no run id"),
     (b"run_id,status\n\xff\xfe\n", "UTF-8 CSV"),
+    (lambda t: t.replace(",fault,", ",crack_tooth,", 1), "the column crack_tooth twice"),
 ])
 def test_a_manifest_that_was_edited_is_refused_naming_the_line(dataset, tmp_path, capsys, edit,
                                                                words):
@@ -869,6 +870,16 @@ def test_a_manifest_that_was_edited_is_refused_naming_the_line(dataset, tmp_path
                  "--out", str(out)]) == 2
     assert words in capsys.readouterr().err and not out.exists()
     assert not (Path(tempfile.gettempdir()) / "escape").exists()   # beside the temporary one
+
+
+def test_the_mates_note_is_said_once_for_a_dataset(dataset, tmp_path, capsys):
+    """With per-tooth content on the mate (here given to every run by --set), the note that
+    the blocks keep it comes once for the dataset, not once per run."""
+    folder, spec = dataset
+    assert main(["monitor", str(folder), "--gear", "driving", "--revolutions", "2",
+                 "--set", "accuracy_grade=5", "--out", str(tmp_path / "out.csv")]) == 0
+    err = capsys.readouterr().err
+    assert len(spec.runs) == 2 and err.count("the other gear has per-tooth content") == 1
 
 
 def test_a_run_that_does_not_exist_names_both_forms(tmp_path, capsys):

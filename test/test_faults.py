@@ -617,6 +617,9 @@ def test_the_condition_is_what_a_pipeline_finds_on_the_pair_and_on_each_gear(cfg
      ("eccentricity_driving_m",)),
     ({}, "accuracy_seed", ("accuracy_grade",)),
     ({"crack_depth_m": 1e-3}, "crack_tooth", ()),
+    ({}, "wear_depth_driving_m", ()),              # a gear's own wear acts alone
+    ({}, "eccentricity_driving_m", ()),
+    ({}, "crack_depth_m", ()),
     ({}, "speed_rpm", ()),
 ])
 def test_missing_sizes_are_those_still_zero_that_the_field_needs(cfg, name, missing):

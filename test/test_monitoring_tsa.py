@@ -123,6 +123,9 @@ def test_resolution_and_coverage_are_checked():
     with pytest.raises(ParameterError, match="shaft order"):
         separate(np.zeros(64), 4)
     separate(np.zeros(64), 4, shaft_orders=2)
+    for bad in (-2, 1.5):           # a negative order wrapped to the Nyquist bin, an outside review
+        with pytest.raises(ParameterError, match="shaft_orders"):
+            separate(np.zeros(64), 4, shaft_orders=bad)
     t = np.arange(1000) / FS
     theta = 2 * math.pi * 50.0 * t              # 1.95 revolutions
     with pytest.raises(ParameterError, match="revolutions"):

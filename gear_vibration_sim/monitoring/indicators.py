@@ -142,13 +142,14 @@ def sideband_level(c: Components) -> float:
 
 def sideband_amplitude(c: Components) -> float:
     """Σ_k (P_{Z−k} + P_{Z+k}), k in :data:`SIDEBAND_ORDERS`, over the orders above the shaft
-    orders (which belong to the regular signal) and below the Nyquist order (whose bin reads
-    only the cosine part of a tone: on 128 points order 64 of a sine reads 0).
+    orders and off the mesh harmonics (which belong to the regular signal: Z + 3 = 2Z for
+    three teeth) and below the Nyquist order (whose bin reads only the cosine part of a tone:
+    on 128 points order 64 of a sine reads 0).
     """
     points = c.tsa.size
     orders = [c.teeth + s * k for k in SIDEBAND_ORDERS for s in (-1, 1)]
     return float(sum(c.order_amplitudes[n] for n in orders
-                     if c.shaft_orders < n and 2 * n < points))
+                     if c.shaft_orders < n and 2 * n < points and n % c.teeth))
 
 
 def indicators(c: Components, mean_residual_variance: float | None = None) -> Indicators:

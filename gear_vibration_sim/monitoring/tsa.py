@@ -310,6 +310,8 @@ def separate(tsa: np.ndarray, teeth: int, shaft_orders: int = SHAFT_ORDERS) -> C
     tsa = np.asarray(tsa, dtype=float)
     points = len(tsa)
     check_resolution(points, teeth)
+    if int(shaft_orders) != shaft_orders or shaft_orders < 0:
+        raise ParameterError("shaft_orders", shaft_orders, "a whole number >= 0")
     if not teeth > shaft_orders + 1:
         raise ParameterError("teeth", teeth, f"more than shaft_orders + 1 = {shaft_orders + 1}: "
                              f"the lower sideband Z − 1 would be taken for a shaft order")
