@@ -6,10 +6,10 @@ Imported only by :func:`gear_vibration_sim.datasets.execute` and, on the workers
 
 A terminal's Ctrl-C sends SIGINT to the whole foreground process group, the worker processes
 of a ``LocalCluster`` included; they would each print a ``KeyboardInterrupt`` traceback while
-the command itself stops them. So the workers of the command's own cluster ignore SIGINT
-(:class:`QuietStop`, from the moment it is registered, before any task: a Ctrl-C while the
-cluster starts, its first second or two, still reaches the workers being born) and the command
-alone stops them. It closes the cluster, and each running task ends at its next published tick
+the command itself stops them. So the workers of the command's own cluster ignore SIGINT from
+birth (forked by a fork server started with SIGINT ignored: :func:`connect`; and
+:class:`QuietStop` ignores it on every worker before any task) and the command alone stops
+them. It closes the cluster, and each running task ends at its next published tick
 (:func:`ended_when_worker_closes`) instead of the worker being killed when its close times out
 (``distributed.nanny``: after 0.8 of its 5 s; a Parquet table being written and the files'
 hashes are finished first, within that time). What the close logs (each cancelled task, a
@@ -25,11 +25,15 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import multiprocessing
 import os
 import signal
+import threading
 from collections.abc import Callable, Iterator
+from multiprocessing import forkserver
 from typing import Any
 
+import dask
 from distributed import Client, LocalCluster, WorkerPlugin, get_worker
 from distributed.core import Status
 
@@ -98,6 +102,25 @@ def ended_when_worker_closes() -> Callable[[float, float], None] | None:
     return check
 
 
+def _fork_server_ignoring_sigint() -> str:
+    """The start method of the command's own workers: ``forkserver``, its server started (once
+    per process) with SIGINT ignored, so that the workers it forks ignore it from birth (a
+    process keeps the signals its parent ignored, and the server gives its children the
+    handlers it started with); a Ctrl-C in the milliseconds of that start is lost. Where
+    there is no fork server, or off the main thread (where no handler can be set), ``spawn``,
+    Dask's default, whose workers take SIGINT until :class:`QuietStop` is set up.
+    """
+    if ("forkserver" not in multiprocessing.get_all_start_methods()
+            or threading.current_thread() is not threading.main_thread()):
+        return "spawn"
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        forkserver.ensure_running()
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    return "forkserver"
+
+
 @contextlib.contextmanager
 def connect(scheduler: str | None, workers: int | None) -> Iterator[Client]:
     """A client of the scheduler at ``scheduler``, or of a ``LocalCluster`` of ``workers``
@@ -112,6 +135,9 @@ def connect(scheduler: str | None, workers: int | None) -> Iterator[Client]:
         if own:
             _quiet_handlers(quiet)
             stack.callback(_quiet_handlers, quiet, False)       # last: the cluster is closed
+            method = _fork_server_ignoring_sigint()      # also for a worker the nanny restarts
+            stack.enter_context(dask.config.set(
+                {"distributed.worker.multiprocessing-method": method}))
             cluster = stack.enter_context(LocalCluster(
                 n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
                 processes=True, dashboard_address=":0"))

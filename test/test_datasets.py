@@ -639,16 +639,21 @@ def test_cli_on_a_scheduler_address_shows_progress_and_counts(tmp_path, schedule
               "--workers", "2"])
 
 
-@pytest.mark.parametrize("signum, group", [(signal.SIGTERM, False), (signal.SIGINT, True)],
-                         ids=["sigterm-to-the-command", "ctrl-c-to-its-process-group"])
-def test_a_stopped_command_leaves_no_temporary_file_and_says_one_line(tmp_path, signum, group):
+@pytest.mark.parametrize("signum, group, when", [
+    (signal.SIGTERM, False, "writing"), (signal.SIGINT, True, "writing"),
+    (signal.SIGINT, True, "starting")],
+    ids=["sigterm-to-the-command", "ctrl-c-to-its-process-group",
+         "ctrl-c-while-the-cluster-starts"])
+def test_a_stopped_command_leaves_no_temporary_file_and_says_one_line(tmp_path, signum, group,
+                                                                      when):
     """SIGTERM (timeout, a batch scheduler) to the command, or a terminal's Ctrl-C (SIGINT to
     the whole process group, the local cluster's workers too), while two long runs are being
-    written: the command closes the cluster, deletes the runs' temporary files and exits
-    128 + the signal (it left 600 MB of them for a resume to find, an outside review), with
-    no traceback or warning from the workers (Ctrl-C gave a KeyboardInterrupt traceback
-    from each, and each worker's cancelled task and forced kill a warning) and no process
-    left."""
+    written or while the cluster starts (its fork server is up, its workers being born): the
+    command closes the cluster, deletes the runs' temporary files and exits 128 + the signal
+    (it left 600 MB of them for a resume to find, an outside review), with no traceback or
+    warning from the workers (Ctrl-C gave a KeyboardInterrupt traceback from each, also from
+    those being born, and each worker's cancelled task and forced kill a warning) and no
+    process left."""
     spec = tmp_path / "spec.yaml"
     spec.write_text(yaml.safe_dump({**SMALL, "duration_s": 300.0, "format": "mcap",
                                     "factors": {"speed_rpm": {"values": [900.0, 1800.0]}}}))
@@ -659,19 +664,27 @@ def test_a_stopped_command_leaves_no_temporary_file_and_says_one_line(tmp_path, 
                "runpy.run_module('gear_vibration_sim', run_name='__main__')")
     args = [sys.executable, "-c", command, "dataset", str(spec), "--out", str(out),
             "--workers", "2"]
-    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True)
+    log = tmp_path / "stderr.txt"
+    with open(log, "w", encoding="utf-8") as stderr:
+        proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=stderr,
+                                start_new_session=True)
     try:
         deadline = time.monotonic() + 120.0
-        while len(_leftovers(out)) < 2:
-            assert proc.poll() is None and time.monotonic() < deadline, proc.stderr
-            time.sleep(0.1)
-        time.sleep(1.0)                   # writing
+        if when == "writing":
+            while len(_leftovers(out)) < 2:
+                assert proc.poll() is None and time.monotonic() < deadline, log.read_text()
+                time.sleep(0.1)
+            time.sleep(1.0)               # writing
+        else:                             # the cluster starts once the runs are listed
+            while "dataset: " not in log.read_text():
+                assert proc.poll() is None and time.monotonic() < deadline, log.read_text()
+                time.sleep(0.01)
+            time.sleep(0.5)               # its workers being born
         if group:
             os.killpg(proc.pid, signum)
         else:
             proc.send_signal(signum)      # the command alone, not its workers' group
-        _, err = proc.communicate(timeout=120)
+        proc.wait(timeout=120)
         deadline = time.monotonic() + 10.0        # the workers end after the command
         while (left := _running_in_group(proc.pid)) and time.monotonic() < deadline:
             time.sleep(0.1)
@@ -679,12 +692,14 @@ def test_a_stopped_command_leaves_no_temporary_file_and_says_one_line(tmp_path, 
         with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
+    err = log.read_text()
     assert proc.returncode == 128 + signum, err
     assert left == [], left
     assert err.splitlines()[1:] == [f"gear-vibration-sim dataset: "
                                     f"{'interrupted' if group else 'terminated (SIGTERM)'}"]
-    assert _leftovers(out) == []
-    assert [r["status"] for r in _manifest(out)] == ["pending", "pending"]
+    assert not out.exists() or _leftovers(out) == []
+    if when == "writing":
+        assert [r["status"] for r in _manifest(out)] == ["pending", "pending"]
 
 
 def test_a_manifest_without_run_ids_stops_the_command_naming_it(tmp_path, capsys):
