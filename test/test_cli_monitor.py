@@ -671,6 +671,21 @@ def test_blocks_restart_at_a_recorded_live_change(tmp_path, capsys, channels, ra
     np.testing.assert_allclose(a["na4"][after], np.mean(a["na4"][before]), rtol=0.02)
 
 
+def test_a_mates_fault_added_live_is_noted_too(tmp_path, capsys):
+    """A crack grown live on the driven gear of a recording that started healthy: the blocks
+    of the driving gear keep the driven gear's content from then on, which the note says
+    (it read the starting configuration alone, an outside review)."""
+    pytest.importorskip("rclpy")
+    from test_operating import record_with_change
+
+    path = tmp_path / "run.mcap"
+    record_with_change(path, params.defaults(), {"crack_gear": "driven",
+                                                  "crack_depth_m": 1e-3}, 31, 75)
+    assert main(["monitor", str(path), "--gear", "driving", "--revolutions", "5",
+                 "--out", str(tmp_path / "out.csv")]) == 0
+    assert "repeats every 31 revolutions of the driving gear" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("gear", ["driving", "driven"])
 def test_a_sine_speed_profile_is_smooth_rotation_on_the_tachometer(tmp_path, gear):
     """The default sine profile (1500 +- 100 rpm over 1 s) is no speed step: nothing is cut,

@@ -35,6 +35,7 @@ from __future__ import annotations
 import argparse
 import csv
 import io
+import itertools
 import json
 import math
 import sys
@@ -403,22 +404,24 @@ class Monitored:
     """Revolutions per block."""
 
 
-def block_length(cfg: dict[str, Any], pair: GearPair, gear: str, revolutions: int | str,
-                 said: set[str]) -> int:
+def block_length(configs: Sequence[dict[str, Any]], pair: GearPair, gear: str,
+                 revolutions: int | str, said: set[str]) -> int:
     """Revolutions per block of ``gear`` (``driving``, ``driven``) of ``pair``: ``revolutions``,
     or with :data:`HUNTING` those of one hunting period lcm(z1, z2) (``mesh.hunting_cycles``).
-    Where the run's other gear has per-tooth content (its faults or accuracy grade in ``cfg``,
-    the run's starting configuration: ``mesh.table_cycles``) and a block is no whole number of
-    the periods after which it meshes alike with this gear's teeth, stderr says so, once for
-    the notes in ``said`` (a dataset's runs share them): the TSA then keeps that content,
-    reduced only as the average over the block's revolutions does (~1/√N), beside this gear's.
+    Where the run's other gear has per-tooth content (its faults or accuracy grade in one of
+    ``configs``: the run's configuration and, after each of a recording's live changes, the
+    one it ran; ``mesh.table_cycles``) and a block is no whole number of the periods after
+    which it meshes alike with this gear's teeth, stderr says so, once for the notes in
+    ``said`` (a dataset's runs share them): the TSA then keeps that content, reduced only as
+    the average over the block's revolutions does (~1/√N), beside this gear's.
     """
     from gear_vibration_sim import faults, mesh
 
     teeth = pair.teeth_1 if gear == "driving" else pair.teeth_2
     hunting = mesh.hunting_cycles(pair) // teeth
     n = hunting if revolutions == HUNTING else int(revolutions)
-    content = math.lcm(mesh.table_cycles(pair, faults.Faults.from_config(cfg)), teeth) // teeth
+    content = max(math.lcm(mesh.table_cycles(pair, faults.Faults.from_config(c)), teeth) // teeth
+                  for c in configs)
     note = (f"gear-vibration-sim monitor: note: the other gear has per-tooth content (its "
             f"faults or accuracy_grade) that repeats every {content} revolutions of the {gear} "
             f"gear: blocks of {n} keep it in the TSA (reduced ~1/√{n}); --revolutions "
@@ -463,7 +466,9 @@ def indicators(path: Path, args: argparse.Namespace, profile_folder: Path,
     cfg = run_config(recording, args)
     pair = GearPair.from_config(cfg)
     teeth = pair.teeth_1 if args.gear == "driving" else pair.teeth_2
-    revolutions = block_length(cfg, pair, args.gear, args.revolutions,
+    configs = list(itertools.accumulate((values for _, values in recording.changes),
+                                        lambda c, v: {**c, **v}, initial=cfg))
+    revolutions = block_length(configs, pair, args.gear, args.revolutions,
                                set() if said is None else said)
     angle, lost, after_cut = gear_angle(recording, source, cfg["tacho_jitter_s"])
     for lost_from, lost_to in lost:
