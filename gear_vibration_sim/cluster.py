@@ -7,7 +7,7 @@ Imported only by :func:`gear_vibration_sim.datasets.execute` and, on the workers
 A terminal's Ctrl-C sends SIGINT to the whole foreground process group, the worker processes
 of a ``LocalCluster`` included; they would each print a ``KeyboardInterrupt`` traceback while
 the command itself stops them. So the workers of the command's own cluster ignore SIGINT from
-birth (forked by a fork server started with SIGINT ignored: :func:`connect`; and
+birth (forked by a fork server that ignores SIGINT: :func:`connect`; and
 :class:`QuietStop` ignores it on every worker before any task) and the command alone stops
 them. It closes the cluster, and each running task ends at its next published tick
 (:func:`ended_when_worker_closes`) instead of the worker being killed when its close times out
@@ -28,7 +28,6 @@ import logging
 import multiprocessing
 import os
 import signal
-import threading
 from collections.abc import Callable, Iterator
 from multiprocessing import forkserver
 from typing import Any
@@ -102,22 +101,22 @@ def ended_when_worker_closes() -> Callable[[float, float], None] | None:
     return check
 
 
+FORK_SERVER_PRELOAD = "gear_vibration_sim.fork_server_preload"
+"""The module the fork server imports first: it ignores SIGINT there."""
+
+
 def _fork_server_ignoring_sigint() -> str:
     """The start method of the command's own workers: ``forkserver``, its server started (once
-    per process) with SIGINT ignored, so that the workers it forks ignore it from birth (a
-    process keeps the signals its parent ignored, and the server gives its children the
-    handlers it started with); a Ctrl-C in the milliseconds of that start is lost. Where
-    there is no fork server, or off the main thread (where no handler can be set), ``spawn``,
-    Dask's default, whose workers take SIGINT until :class:`QuietStop` is set up.
+    per process) with :data:`FORK_SERVER_PRELOAD`, so that the workers it forks ignore SIGINT
+    from birth; the calling process's handlers are not touched. The server, started once,
+    forks every later worker of this process with the environment it started with. Where
+    there is no fork server, ``spawn``, Dask's default, whose workers take SIGINT until
+    :class:`QuietStop` is set up (as those of a fork server someone else started first).
     """
-    if ("forkserver" not in multiprocessing.get_all_start_methods()
-            or threading.current_thread() is not threading.main_thread()):
+    if "forkserver" not in multiprocessing.get_all_start_methods():
         return "spawn"
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        forkserver.ensure_running()
-    finally:
-        signal.signal(signal.SIGINT, previous)
+    forkserver.set_forkserver_preload([FORK_SERVER_PRELOAD])
+    forkserver.ensure_running()
     return "forkserver"
 
 

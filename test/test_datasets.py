@@ -736,6 +736,28 @@ def test_only_the_commands_own_workers_end_their_tasks_when_they_close(scheduler
         assert client.submit(_ends_when_closing, pure=False).result() is True
 
 
+def _sigint_disposition() -> str:
+    import signal
+
+    return str(signal.getsignal(signal.SIGINT))
+
+
+def test_the_own_cluster_leaves_the_callers_sigint_handler_and_its_workers_ignore_it(
+        monkeypatch):
+    """The command's own cluster makes its workers ignore SIGINT without touching the calling
+    process's handler: setting and restoring it there dropped a handler C code had installed
+    (rclpy.init's, so a node that made a dataset no longer stopped on Ctrl-C, an outside
+    review)."""
+    from gear_vibration_sim.cluster import connect
+
+    def refuse(signum, handler):
+        raise AssertionError(f"signal.signal({signum}, {handler}) in the calling process")
+
+    monkeypatch.setattr(signal, "signal", refuse)
+    with connect(None, 1) as client:
+        assert set(client.run(_sigint_disposition).values()) == {str(signal.SIG_IGN)}
+
+
 def test_killed_command_leaves_nothing_taken_as_finished_and_resumes(tmp_path, capsys):
     """The CLI (local cluster, its own process group) is killed with SIGKILL once a run is
     recorded ok; whenever the kill lands, the re-run skips exactly the runs the manifest had
