@@ -555,35 +555,36 @@ def manifest_row(spec: Spec, run: Run, result: Mapping[str, Any]) -> dict[str, A
     return row
 
 
-def _manifest_table(folder: str | Path) -> tuple[list[str], list[dict[str, str]]]:
+def _manifest_table(folder: str | Path, required: tuple[str, ...]
+                    ) -> tuple[list[str], list[dict[str, str]]]:
     """The columns and rows of ``folder/manifest.csv`` (``FileNotFoundError`` if none; a
-    UTF-8 byte-order mark, which a spreadsheet's re-save adds, is read past); a file that is
-    no UTF-8 CSV raises :class:`GearVibrationError` saying so.
+    UTF-8 byte-order mark, which a spreadsheet's re-save adds, is read past). A file that is
+    no UTF-8 CSV or lacks a column of ``required`` raises :class:`GearVibrationError` saying
+    so.
     """
     path = Path(folder) / MANIFEST
+    not_ours = "not a manifest as 'gear-vibration-sim dataset' writes it"
     try:
         with open(path, newline="", encoding="utf-8-sig") as f:
             reader = csv.DictReader(f)
             rows = list(reader)
-            return list(reader.fieldnames or []), rows
+            columns = list(reader.fieldnames or [])
     except (UnicodeDecodeError, csv.Error) as exc:
-        raise GearVibrationError(f"{path} is not a manifest as 'gear-vibration-sim dataset' "
-                                 f"writes it (UTF-8 CSV): {exc}") from None
+        raise GearVibrationError(f"{path} is {not_ours} (UTF-8 CSV): {exc}") from None
+    missing = [c for c in required if c not in columns]
+    if missing:
+        raise GearVibrationError(f"{path} has no column {', '.join(missing)}: {not_ours}")
+    return columns, rows
 
 
 def read_manifest(folder: str | Path) -> dict[str, dict[str, str]]:
     """The rows of ``folder/manifest.csv`` by run id (empty if there is none); one without a
-    ``run_id`` column raises :class:`GearVibrationError`.
+    ``run_id`` column raises :class:`GearVibrationError` (:func:`_manifest_table`).
     """
     try:
-        columns, rows = _manifest_table(folder)
+        return {row["run_id"]: row for row in _manifest_table(folder, ("run_id",))[1]}
     except FileNotFoundError:
         return {}
-    if "run_id" not in columns:
-        raise GearVibrationError(f"{Path(folder) / MANIFEST} has no column run_id: not a "
-                                 "manifest as 'gear-vibration-sim dataset' writes it (write "
-                                 "the dataset to another folder)")
-    return {row["run_id"]: row for row in rows}
 
 
 def write_manifest(folder: str | Path, spec: Spec, rows: Mapping[str, Mapping[str, Any]]) -> None:
@@ -667,15 +668,11 @@ def recorded_runs(folder: str | Path) -> tuple[list[str], list[dict[str, str]]]:
     is none or twice.
     """
     try:
-        columns, rows = _manifest_table(folder)
+        columns, rows = _manifest_table(folder, ("run_id", "status", "mcap_file"))
     except FileNotFoundError:
         raise GearVibrationError(f"{folder} is a folder without {MANIFEST}: not a dataset as "
                                  "'gear-vibration-sim dataset' writes it") from None
     path = Path(folder) / MANIFEST
-    missing = [c for c in ("run_id", "status", "mcap_file") if c not in columns]
-    if missing:
-        raise GearVibrationError(f"{path} has no column {', '.join(missing)}: not a manifest "
-                                 "as 'gear-vibration-sim dataset' writes it")
     twice = sorted({c for c in columns if columns.count(c) > 1})
     if twice:
         raise GearVibrationError(f"{path} has the column {', '.join(twice)} twice: not a "

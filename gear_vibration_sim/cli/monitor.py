@@ -71,6 +71,9 @@ HELP = ("condition-monitoring indicators of a run or of a dataset's runs (RMS, k
 DEFAULT_REVOLUTIONS = 10
 HUNTING = "hunting"
 """``--revolutions hunting``: the monitored gear's revolutions in one hunting period."""
+FORMATS = (".mcap", ".npz", ".csv", ".parquet")
+NUMBER_FORMAT = "%.10g"
+"""How the CSV writes an indicator."""
 
 
 def revolutions_option(text: str) -> int | str:
@@ -82,9 +85,6 @@ def revolutions_option(text: str) -> int | str:
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is neither a whole number nor "
                                          f"'{HUNTING}'") from None
-FORMATS = (".mcap", ".npz", ".csv", ".parquet")
-NUMBER_FORMAT = "%.10g"
-"""How the CSV writes an indicator."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
