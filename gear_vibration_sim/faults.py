@@ -304,16 +304,20 @@ def missing_sizes(cfg: Mapping[str, Any], name: str) -> tuple[str, ...]:
     size that acts alone (a crack's depth, a gear's wear or eccentricity) and a name of no
     kind.
     """
-    for gear in GEARS:
-        if name == f"eccentricity_phase_{gear}_deg":
-            sizes: tuple[str, ...] = (f"eccentricity_{gear}_m",)
-            break
+    gear = _phase_gear(name)
+    kind = next((k for k in KINDS if name.startswith(f"{k}_")), None)
+    if gear is not None:
+        sizes: tuple[str, ...] = (f"eccentricity_{gear}_m",)
+    elif kind is None or (name in SIZE_FIELDS[kind] and kind != "spall"):
+        return ()               # a size of its own (a gear's wear, eccentricity): it acts
     else:
-        kind = next((k for k in KINDS if name.startswith(f"{k}_")), None)
-        if kind is None or (name in SIZE_FIELDS[kind] and kind != "spall"):
-            return ()           # a size of its own (a gear's wear, eccentricity): it acts
         sizes = SIZE_FIELDS[kind]
     return tuple(f for f in sizes if f != name and not cfg.get(f, 0) > 0)
+
+
+def _phase_gear(name: str) -> str | None:
+    """The gear whose eccentricity phase ``name`` is (None: no phase field)."""
+    return next((g for g in GEARS if name == f"eccentricity_phase_{g}_deg"), None)
 
 
 def changes_the_fault(cfg: Mapping[str, Any], name: str, values: Iterable[Any]) -> bool:
@@ -352,10 +356,8 @@ def acting_fields(cfg: Mapping[str, Any]) -> tuple[tuple[str, Any], ...]:
     faults = Faults.from_config(cfg)
 
     def acts(field: str) -> bool:   # a gear's phase without its eccentricity
-        for gear in GEARS:
-            if field == f"eccentricity_phase_{gear}_deg":
-                return getattr(faults, f"eccentricity_{gear}_m") > 0
-        return True
+        gear = _phase_gear(field)
+        return gear is None or getattr(faults, f"eccentricity_{gear}_m") > 0
 
     def value(field: str) -> Any:
         v = getattr(faults, field)

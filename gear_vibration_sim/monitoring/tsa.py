@@ -257,16 +257,23 @@ class Components:
     regular: np.ndarray
     residual: np.ndarray
     difference: np.ndarray
-    mesh_amplitudes: np.ndarray
-    """Peak amplitude of the mesh harmonics kZ, k = 1, 2, ... (signal unit)."""
-    sideband_amplitudes: tuple[float, float]
-    """Peak amplitudes of the orders Z − 1 and Z + 1 (first-order sidebands of the GMF)."""
     teeth: int
     order_amplitudes: np.ndarray
     """Peak amplitude of every order 0 ... points // 2 of the TSA (signal unit; parts of
     round-off size 0)."""
     shaft_orders: int
     """The shaft orders 1 ... shaft_orders the regular signal holds."""
+
+    @property
+    def mesh_amplitudes(self) -> np.ndarray:
+        """Peak amplitude of the mesh harmonics kZ, k = 1, 2, ... (signal unit)."""
+        return self.order_amplitudes[self.teeth::self.teeth]
+
+    @property
+    def sideband_amplitudes(self) -> tuple[float, float]:
+        """Peak amplitudes of the orders Z − 1 and Z + 1 (first-order sidebands of the GMF)."""
+        return (float(self.order_amplitudes[self.teeth - 1]),
+                float(self.order_amplitudes[self.teeth + 1]))
 
 
 def check_resolution(points: int, teeth: int) -> None:
@@ -331,6 +338,5 @@ def separate(tsa: np.ndarray, teeth: int, shaft_orders: int = SHAFT_ORDERS) -> C
         residual - np.fft.irfft(np.where(sidebands, spectrum, 0), n=points), floor)
     amplitude = one_sided_amplitude(spectrum, points, points)
     amplitude[amplitude <= floor] = 0.0
-    return Components(tsa, regular_signal, residual, difference, amplitude[mesh],
-                      (float(amplitude[teeth - 1]), float(amplitude[teeth + 1])), int(teeth),
-                      amplitude, int(shaft_orders))
+    return Components(tsa, regular_signal, residual, difference, int(teeth), amplitude,
+                      int(shaft_orders))
