@@ -40,6 +40,7 @@ gear_vibration:
     transmission_error_m: 2.0e-06  # [m] a finite number, 0 ≤ transmission_error_m ≤ 0.001 m
     half_backlash_m: 5.0e-05  # [m] a finite number, 0 ≤ half_backlash_m ≤ 0.001 m
     mesh_damping_ratio: 0.05  # a finite number, 0 ≤ mesh_damping_ratio ≤ 1
+    drive_stiffness_nm_per_rad: 0.0  # [N*m/rad] a finite number, 0 ≤ drive_stiffness_nm_per_rad ≤ 1e+06 N*m/rad
     # bearing
     bearing_stiffness_n_per_m: 300000000.0  # [N/m] a finite number, 100000 ≤ bearing_stiffness_n_per_m ≤ 1e+11 N/m
     bearing_damping_ratio: 0.02  # a finite number, 0 ≤ bearing_damping_ratio ≤ 1

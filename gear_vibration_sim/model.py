@@ -88,6 +88,32 @@ W̄_e = k̄ f_h(p). The contact force for friction is W̄_c above with "p > b" r
 working flank is compressed". The error forcing and the sinusoidal stiffness run on the mesh
 phase frac(φ); the back flanks' mirrored phase is taken within the mesh cycle, 2⌊φ⌋ + φ_m − φ.
 
+**The drive train** (``drive_stiffness_nm_per_rad`` k_d; 0, the paper's constant torques, by
+default). The shafts are held to their speeds through couplings: the driving gear's to a motor,
+the driven gear's to a load, both ends turning at constant speed (a speed-held motor and a
+speed-held load, or the locked-in torque of a back-to-back rig, ISO 14635-1), with torsional
+stiffnesses k_t1, k_t2 split as the gears' inertias (k_t1/I1 = k_t2/I2). With u_i = r_bi θ_i
+less the ends' rotation, κ_i = k_ti/r_bi² and m_ie = I_i/r_bi², T1 and T2 above become
+r_b1 (F_m − κ1 u1) and r_b2 (F_m + κ2 u2) (each coupling twisted to carry F_m at rest), and
+
+    m_c ẍ + W = F_m + F_fric − κ (x − x_s),    κ = κ1 κ2/(κ1 + κ2) = k_d / r_b1²,
+
+exactly, because with κ1/m1e = κ2/m2e the loop's common mode (m1e u1 + m2e u2) decouples from
+x = u1 − u2 (it is driven by the friction torques alone and drives nothing; not modelled).
+k_d is the loop's series stiffness referred to the driving shaft. For other splits this is the
+limit below the common mode, ω_c² = (κ1 + κ2)/(m1e + m2e). x_s is r_b1 θ1 − r_b2 θ2 under
+the mean force, averaged over the tables (:func:`drive_reference`: the twist that sets the
+torque follows F_m, as a rig's torque actuator sets it, also along a load profile), so the
+couplings carry F_m on average.
+Dimensionless, κ̄ = κ/k_m and x = p − y1 + y2 + e:
+
+    p″ = F_m + ē Ω² cos 2πφ + F_fric − W − κ̄ (p − y1 + y2 + ē cos 2πφ − x_s) + y1″ − y2″.
+
+A slow transmission error Δ common to every pair (an eccentricity's, docs/faults.md) is then no
+longer taken up by a free relative rotation: below the system's modes the mesh force carries
+the load modulation Δ/(1/κ + 1/k_m + 2/k_b), the couplings, the mesh and the bearings in
+series (docs/faults.md, Eccentricity).
+
 State vector x = [y1, y1′, y2, y2′, p, p′, φ] (indices ``Y1 .. PHASE``); the torsional model
 uses the same vector with y1 = y2 = 0. :func:`rhs` and :func:`jacobian` are numba kernels over a
 float64 parameter vector laid out by :data:`PARAMETERS`.
@@ -117,7 +143,8 @@ PARAMETERS = ("model", "sinusoidal", "damping_ratio", "stiffness_variation", "me
               "error_amplitude", "backlash", "excitation_frequency", "mass_ratio_1",
               "mass_ratio_2", "bearing_stiffness_1", "bearing_stiffness_2", "bearing_damping_1",
               "bearing_damping_2", "bearing_clearance", "bearing_load_1", "bearing_load_2",
-              "back_flank_phase", "table_cycles", "hunting_cycles", "teeth_1", "teeth_2")
+              "back_flank_phase", "table_cycles", "hunting_cycles", "teeth_1", "teeth_2",
+              "drive_stiffness", "mean_friction_gain", "mean_compliance", "mean_offset")
 """Layout of the kernel's parameter vector (all dimensionless), the one definition of it: the
 ``I_*`` indices below are looked up here by name. ``model``: 0 gear-bearing, 1 torsional;
 ``sinusoidal``: 1 uses k̄ = 1 − stiffness_variation·cos 2πφ, 0 the k table;
@@ -126,7 +153,10 @@ PARAMETERS = ("model", "sinusoidal", "damping_ratio", "stiffness_variation", "me
 mesh cycle; ``table_cycles``: the period of the tables in mesh cycles (1 for the mesh-periodic
 tables, z1, z2 or M over the revolution); ``hunting_cycles`` M = lcm(z1, z2): the period of the
 phase φ, which counts mesh cycles in [0, M); ``teeth_i`` z_i, for the shaft angles 2π frac(φ/z_i)
-(1 for a system without gears)."""
+(1 for a system without gears); ``drive_stiffness`` κ̄ = κ/k_m of the drive train (module
+docstring; 0 without one); ``mean_friction_gain`` ḡ, ``mean_compliance`` ⟨1/k̄⟩ and
+``mean_offset`` ⟨S̄/k̄⟩, means over the tables (:func:`with_table_means`) for the static state
+and the drive train's reference (:func:`static_state`, :func:`drive_reference`)."""
 N_PARAMETERS = len(PARAMETERS)
 GEAR_BEARING, TORSIONAL = 0.0, 1.0
 MODELS = {"gear-bearing": GEAR_BEARING, "torsional": TORSIONAL}
@@ -163,6 +193,10 @@ I_TABLE_CYCLES = param_index("table_cycles")
 I_HUNTING = param_index("hunting_cycles")
 I_TEETH_1 = param_index("teeth_1")
 I_TEETH_2 = param_index("teeth_2")
+I_DRIVE = param_index("drive_stiffness")
+I_MEAN_GAIN = param_index("mean_friction_gain")
+I_MEAN_COMPLIANCE = param_index("mean_compliance")
+I_MEAN_OFFSET = param_index("mean_offset")
 
 
 # --- kernels -------------------------------------------------------------------------------
@@ -295,8 +329,69 @@ def flank_phase(phase, wc, p):
 
 
 @inline_jit
+def static_load(p):
+    """W̄ at rest under the mean force F̄_m with the mean friction gain ḡ: W = F_m + ḡ W on the
+    working flanks, F_m − ḡ W on the back ones (the mirrored table has the same mean ḡ).
+    """
+    f = p[I_MEAN_FORCE]
+    return f / (1.0 - p[I_MEAN_GAIN] * math.copysign(1.0, f))
+
+
+@inline_jit
+def bearings_at_rest(p, w):
+    """(y1, y2) of the bearings carrying the mesh force ``w`` and their static loads (0 without
+    bearing stiffness or load, and in the torsional model).
+    """
+    y1 = 0.0
+    y2 = 0.0
+    if p[I_MODEL] != TORSIONAL:
+        c = p[I_CLEARANCE]
+        load = -p[I_FB1] - p[I_MR1] * w
+        if p[I_K11] > 0.0 and load != 0.0:
+            y1 = load / p[I_K11] + math.copysign(c, load)
+        load = p[I_FB2] + p[I_MR2] * w
+        if p[I_K22] > 0.0 and load != 0.0:
+            y2 = load / p[I_K22] + math.copysign(c, load)
+    return y1, y2
+
+
+@inline_jit
+def static_state(p):
+    """(p, y1, y2) at rest under the mean force at mean stiffness (k̄ = 1), without error:
+    :func:`static_load` on the teeth and :func:`bearings_at_rest`.
+    """
+    w = static_load(p)
+    x = w + math.copysign(p[I_BACKLASH], w) if w != 0.0 else 0.0
+    y1, y2 = bearings_at_rest(p, w)
+    return x, y1, y2
+
+
+@inline_jit
+def drive_reference(p):
+    """x_s, the relative rotation p − y1 + y2 + e (r_b1 θ1 − r_b2 θ2 over b_c) about which the
+    drive train's couplings carry the mean force: the mean over the tables of the
+    quasi-static mesh deflection under :func:`static_load` W̄, b + W̄ ⟨1/k̄⟩ − ⟨S̄/k̄⟩ on the
+    working flanks (k̄ (p − b) + S̄ = W̄ where every pair is compressed) and W̄ ⟨1/k̄⟩ − b on
+    the back ones, with the bearings at rest. So the mean torque through the couplings stays
+    F_m to first order in the stiffness's variation (about the deflection at k̄ = 1 alone it
+    fell by 0.4 % at 67 kN·m/rad for Table 1: ⟨1/k̄⟩ > 1/⟨k̄⟩).
+    """
+    w = static_load(p)
+    mesh = 0.0
+    if w > 0.0:
+        mesh = p[I_BACKLASH] + w * p[I_MEAN_COMPLIANCE] - p[I_MEAN_OFFSET]
+    elif w < 0.0:
+        mesh = w * p[I_MEAN_COMPLIANCE] - p[I_BACKLASH]
+    y1, y2 = bearings_at_rest(p, w)
+    return mesh - y1 + y2
+
+
+@inline_jit
 def phase_terms(phase, p, tables):
-    """(k̄, g, g̃, F̄_m + ē Ω² cos 2πφ, S̄, δ̄_low, δ̄_high, t): what depends on the phase alone.
+    """(k̄, g, g̃, F, S̄, δ̄_low, δ̄_high, t): what depends on the phase alone.
+
+    F = F̄_m + ē Ω² cos 2πφ + κ̄ (x_s − ē cos 2πφ), the p equation's forcing with the drive
+    train's parts that do not depend on the state (module docstring; κ̄ = 0 without one).
 
     k̄(φ) the analytic sinusoid or the interpolated table; g = g(φ) the working-flank friction
     gain, g̃ = g(:func:`mirrored_phase`) the back-flank one (module docstring); S̄ the preload
@@ -308,9 +403,13 @@ def phase_terms(phase, p, tables):
     operations of the stages.
     """
     omega = p[I_OMEGA]
+    mesh = phase - math.floor(phase)
+    wave = math.cos(TWO_PI * mesh)
+    forcing = p[I_MEAN_FORCE] + p[I_ERROR] * omega * omega * wave
+    if p[I_DRIVE] != 0.0:
+        forcing += p[I_DRIVE] * (drive_reference(p) - p[I_ERROR] * wave)
     t = table_position(phase, p)
     i, j, frac = table_cell(tables.shape[0], t)
-    mesh = phase - math.floor(phase)
     if p[I_SINUSOIDAL] != 0.0:
         k = 1.0 - p[I_EPSILON] * math.cos(TWO_PI * mesh)
     else:
@@ -318,8 +417,7 @@ def phase_terms(phase, p, tables):
     g = tables[i, GAIN_ROW] + frac * (tables[j, GAIN_ROW] - tables[i, GAIN_ROW])
     preload = slot_preload(tables, i, j, frac)[0]
     g_back = interpolate(tables, GAIN_ROW, table_position(mirrored_phase(phase, p), p))
-    return (k, g, g_back, p[I_MEAN_FORCE] + p[I_ERROR] * omega * omega * math.cos(TWO_PI * mesh),
-            preload, tables[i, LOW_ROW], tables[i, HIGH_ROW], t)
+    return (k, g, g_back, forcing, preload, tables[i, LOW_ROW], tables[i, HIGH_ROW], t)
 
 
 @inline_jit
@@ -385,7 +483,8 @@ def accelerations_at(y1, v1, y2, v2, dte, dte_v, terms, p, tables):
     ``terms`` at its phase.
 
     The equations of the module docstring, friction F_fric = g |W̄_c| on the working flanks and
-    g̃ |W̄_c| on the back ones (:func:`on_flank`).
+    g̃ |W̄_c| on the back ones (:func:`on_flank`), the drive train's −κ̄ (p − y1 + y2) (its
+    other parts are in ``terms``' forcing; the torsional model has no y: −κ̄ p).
     """
     b = p[I_BACKLASH]
     elastic, _, working = elastic_force(dte, terms, p, tables)
@@ -394,10 +493,12 @@ def accelerations_at(y1, v1, y2, v2, dte, dte_v, terms, p, tables):
     forcing, g, g_back = terms[3], terms[1], terms[2]
     drive = forcing - w + on_flank(wc, g, g_back) * abs(wc)
     if p[I_MODEL] == TORSIONAL:
-        return 0.0, 0.0, drive, w, wc
+        return 0.0, 0.0, drive - p[I_DRIVE] * dte, w, wc
     c = p[I_CLEARANCE]
     a1 = -p[I_FB1] - 2.0 * p[I_XI11] * v1 - p[I_K11] * dead_zone(y1, c) - p[I_MR1] * w
     a2 = p[I_FB2] - 2.0 * p[I_XI22] * v2 - p[I_K22] * dead_zone(y2, c) + p[I_MR2] * w
+    if p[I_DRIVE] != 0.0:
+        drive -= p[I_DRIVE] * (dte - y1 + y2)
     return a1, a2, drive + a1 - a2, w, wc
 
 
@@ -424,7 +525,8 @@ def linear_terms(y1, y2, dte, dte_v, terms, p, tables):
 
         δy1″ = −k11 f_b′(y1) δy1 − 2ξ11 δy1′ − (m_c/m1) δW,   δW = ∂W̄/∂p δp + ∂W̄/∂p′ δp′,
         δy2″ = −k22 f_b′(y2) δy2 − 2ξ22 δy2′ + (m_c/m2) δW,
-        δp″  = (∂F_fric/∂W̄ − 1) δW + δy1″ − δy2″        (gear-bearing; torsional: y″ ≡ 0).
+        δp″  = (∂F_fric/∂W̄ − 1) δW − κ̄ (δp − δy1 + δy2) + δy1″ − δy2″
+                                                 (gear-bearing; torsional: y″ ≡ 0, δy = 0).
 
     ∂W̄/∂p is the stiffness of the compressed pairs (:func:`elastic_force`), piecewise constant
     (the field is continuous where a pair meets or leaves its mate); the friction g |W̄_c| has
@@ -493,7 +595,8 @@ def jacobian(x, p, tables, jac):
     if wc < 0.0:
         dg = -dg                                  # d(2⌊φ⌋ + φ_m − φ)/dφ = −1
     omega = p[I_OMEGA]
-    # p″ = F_m + ē Ω² cos 2πφ − W + g(φ_f) |W_c| + y1″ − y2″
+    kappa = p[I_DRIVE]
+    # p″ = F_m + ē Ω² cos 2πφ − W + g(φ_f) |W_c| − κ̄ (p − y1 + y2 + ē cos 2πφ − x_s) + y1″ − y2″
     jac[Y1, Y1_VELOCITY] = 1.0
     jac[Y2, Y2_VELOCITY] = 1.0
     jac[P, P_VELOCITY] = 1.0
@@ -512,10 +615,12 @@ def jacobian(x, p, tables, jac):
         jac[Y2_VELOCITY, PHASE] = mr2 * w_phi
         for j in range(STATE_SIZE):
             jac[P_VELOCITY, j] = jac[Y1_VELOCITY, j] - jac[Y2_VELOCITY, j]
-    jac[P_VELOCITY, P] += (f_w - 1.0) * w_p
+        jac[P_VELOCITY, Y1] += kappa
+        jac[P_VELOCITY, Y2] -= kappa
+    jac[P_VELOCITY, P] += (f_w - 1.0) * w_p - kappa
     jac[P_VELOCITY, P_VELOCITY] += (f_w - 1.0) * w_v
-    jac[P_VELOCITY, PHASE] += (-p[I_ERROR] * omega * omega * TWO_PI * math.sin(TWO_PI * mesh)
-                               + dg * abs(wc) + (f_w - 1.0) * w_phi)
+    jac[P_VELOCITY, PHASE] += ((kappa - omega * omega) * p[I_ERROR] * TWO_PI
+                               * math.sin(TWO_PI * mesh) + dg * abs(wc) + (f_w - 1.0) * w_phi)
 
 
 # --- building a system from a configuration ------------------------------------------------
@@ -655,31 +760,24 @@ class System:
         """An upper bound of the system's undamped natural frequencies (per unit τ).
 
         Gershgorin bound of the stiffness matrix at the largest k̄: (1 + m_c/m1 + m_c/m2) k̄_max
-        + k11 + k22 (k11, k22 only in the gear-bearing model). RK4 needs h × this below ~2.8.
+        + k11 + k22 + 3 κ̄ (k11, k22 and two of the drive train's κ̄ only in the gear-bearing
+        model). RK4 needs h × this below ~2.8.
         """
         p = self.params
         k_max = 1.0 + p[I_EPSILON] if p[I_SINUSOIDAL] else float(np.max(self.k_table))
         if p[I_MODEL] == TORSIONAL:
-            return math.sqrt(max(k_max, 0.0))
-        return math.sqrt(max(k_max * (1.0 + p[I_MR1] + p[I_MR2]) + p[I_K11] + p[I_K22], 0.0))
+            return math.sqrt(max(k_max + p[I_DRIVE], 0.0))
+        return math.sqrt(max(k_max * (1.0 + p[I_MR1] + p[I_MR2]) + p[I_K11] + p[I_K22]
+                             + 3.0 * p[I_DRIVE], 0.0))
 
     def initial_state(self) -> np.ndarray:
-        """Static equilibrium at mean stiffness (k̄ = 1, no error, mean friction gain), at φ = 0.
+        """Static equilibrium at mean stiffness (k̄ = 1, no error, mean friction gain), at φ = 0
+        (:func:`static_state`).
 
         Starting there shortens the transient; with no bearing stiffness y stays at 0.
         """
-        p = self.params
         x = np.zeros(STATE_SIZE)
-        # W = F_m + ḡ W on the working flanks, F_m − ḡ W on the back ones (the mirrored table
-        # has the same mean ḡ)
-        g_mean = float(np.mean(self.gain_table))
-        w = p[I_MEAN_FORCE] / (1.0 - g_mean * math.copysign(1.0, p[I_MEAN_FORCE]))
-        x[P] = w + math.copysign(p[I_BACKLASH], w) if w != 0.0 else 0.0
-        if p[I_MODEL] != TORSIONAL:
-            for iy, k, load in ((Y1, p[I_K11], -p[I_FB1] - p[I_MR1] * w),
-                                (Y2, p[I_K22], p[I_FB2] + p[I_MR2] * w)):
-                if k > 0.0 and load != 0.0:
-                    x[iy] = load / k + math.copysign(p[I_CLEARANCE], load)
+        x[P], x[Y1], x[Y2] = static_state(self.params)
         return x
 
     def decay_rates_per_s(self, phases: int = 256) -> np.ndarray:
@@ -703,6 +801,25 @@ class System:
         return np.sort(sigma[sigma > 1e-9 * self.scales.omega_n_rad_s])
 
 
+def with_table_means(vector: np.ndarray, tables: np.ndarray) -> np.ndarray:
+    """A copy of the parameter ``vector`` with the means of the kernel ``tables`` it goes with:
+    ḡ, ⟨1/k̄⟩ and ⟨S̄/k̄⟩ over the samples (uniform in phase, so the time means at constant
+    speed; the last two where some pair touches); for the analytic sinusoid
+    k̄ = 1 − ε cos 2πφ, ⟨1/k̄⟩ = 1/√(1 − ε²) and no preload.
+    """
+    p = np.array(vector, dtype=float)
+    k = tables[:, K_ROW]
+    p[I_MEAN_GAIN] = float(np.mean(tables[:, GAIN_ROW]))
+    if p[I_SINUSOIDAL]:
+        p[I_MEAN_COMPLIANCE] = 1.0 / math.sqrt(1.0 - p[I_EPSILON] ** 2)
+        p[I_MEAN_OFFSET] = 0.0
+    else:                      # over the samples where some pair is in contact (k̄ > 0)
+        touching = k > 0.0
+        p[I_MEAN_COMPLIANCE] = float(np.mean(1.0 / k[touching]))
+        p[I_MEAN_OFFSET] = float(np.mean(preload_column(tables)[touching] / k[touching]))
+    return p
+
+
 def parameter_vector(model: str, *, damping_ratio: float, mean_force: float,
                      error_amplitude: float, backlash: float, excitation_frequency: float,
                      sinusoidal: bool = False, stiffness_variation: float = 0.0,
@@ -712,13 +829,15 @@ def parameter_vector(model: str, *, damping_ratio: float, mean_force: float,
                      bearing_clearance: float = 0.0,
                      bearing_load: tuple[float, float] = (0.0, 0.0),
                      back_flank_phase: float = 0.0, table_cycles: int = 1,
-                     teeth: tuple[int, int] = (1, 1)) -> np.ndarray:
+                     teeth: tuple[int, int] = (1, 1), drive_stiffness: float = 0.0
+                     ) -> np.ndarray:
     """The kernel parameter vector from named dimensionless values (pairs: gear 1, gear 2).
 
     ``back_flank_phase``: φ_m of ``geometry.GearPair.back_flank_phase`` (matters only with a
     friction gain table and back-flank contact); ``table_cycles`` the tables' period in mesh
     cycles (a divisor of lcm(teeth)); ``teeth`` (z1, z2) set the phase period lcm(z1, z2) and
-    the shaft angles.
+    the shaft angles; ``drive_stiffness`` κ̄ the drive train's (module docstring). The tables'
+    means are :func:`with_table_means`' (a stiffness of 1 without friction here).
     """
     if model not in MODELS:
         raise ParameterError("model", model, "one of " + ", ".join(map(repr, MODELS)))
@@ -743,6 +862,8 @@ def parameter_vector(model: str, *, damping_ratio: float, mean_force: float,
     p[I_TABLE_CYCLES] = table_cycles
     p[I_HUNTING] = hunting
     p[I_TEETH_1], p[I_TEETH_2] = teeth
+    p[I_DRIVE] = drive_stiffness
+    p[I_MEAN_COMPLIANCE] = 1.0
     return p
 
 
@@ -790,7 +911,8 @@ def build_system(cfg: Mapping[str, Any], scales: Scales | None = None,
     bearings, torque and speed: ω_n = √(k_m/m_c), b_c from :func:`characteristic_length`,
     Ω = 2π z1 n/60 / ω_n, ζ = mesh_damping_ratio, F̄_m = (T1/r_b1)/(k_m b_c), ē = e/b_c,
     b̄ = b/b_c, m_c/m_i, k_ii = k_b/(m_i ω_n²), ξ_ii = ζ_b √(k_b/m_i)/ω_n, clearance/b_c,
-    F̄_bi = F_b/(m_i ω_n² b_c). 'dimensionless' takes damping_ratio, mean_force,
+    F̄_bi = F_b/(m_i ω_n² b_c), κ̄ = (k_d/r_b1²)/k_m (the drive train, module docstring).
+    'dimensionless' takes damping_ratio, mean_force,
     error_amplitude, backlash, excitation_frequency, mass_ratio, bearing_stiffness,
     bearing_damping, bearing_clearance and bearing_load as given (both gears alike) and
     normalises the stiffness by the healthy table's mean; its SI outputs use the physical
@@ -859,8 +981,9 @@ def build_system(cfg: Mapping[str, Any], scales: Scales | None = None,
             bearing_stiffness=(kb / (m1 * w_n ** 2), kb / (m2 * w_n ** 2)),
             bearing_damping=(zb * math.sqrt(kb / m1) / w_n, zb * math.sqrt(kb / m2) / w_n),
             bearing_clearance=cfg["bearing_clearance_m"] / b_c,
-            bearing_load=(fb / (m1 * w_n ** 2 * b_c), fb / (m2 * w_n ** 2 * b_c)), **common)
-    return System(model=cfg["model"], params=vector, tables=tables,
+            bearing_load=(fb / (m1 * w_n ** 2 * b_c), fb / (m2 * w_n ** 2 * b_c)),
+            drive_stiffness=cfg["drive_stiffness_nm_per_rad"] / rb1 ** 2 / k_m, **common)
+    return System(model=cfg["model"], params=with_table_means(vector, tables), tables=tables,
                   output_tables=output_tables(force, torque), scales=scales, config=dict(cfg))
 
 
@@ -874,11 +997,13 @@ def unit_system(vector: np.ndarray, k_table: np.ndarray | None = None,
 
     Without tables: constant stiffness 1 (or the analytic sinusoid if the vector says so) and no
     friction. For analyses of the paper's dimensionless equations without any gear geometry.
+    The vector is copied, with the tables' means (:func:`with_table_means`).
     """
     k = np.ones(1) if k_table is None else np.asarray(k_table, dtype=float)
     g = np.zeros(1) if gain_table is None else np.asarray(gain_table, dtype=float)
     if g.size != k.size:   # one sample grid for all rows
         k, g = (np.full(max(k.size, g.size), t[0]) if t.size == 1 else t for t in (k, g))
     model = "torsional" if vector[I_MODEL] == TORSIONAL else "gear-bearing"
-    return System(model=model, params=np.asarray(vector, dtype=float), tables=kernel_tables(k, g),
+    tables = kernel_tables(k, g)
+    return System(model=model, params=with_table_means(vector, tables), tables=tables,
                   output_tables=np.zeros((k.size, 2)), scales=UNIT_SCALES, config={})

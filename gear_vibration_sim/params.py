@@ -212,6 +212,10 @@ _CORE: tuple[Param, ...] = (
        "action, b (paper eq. 30).", "operating", 0.0, 1e-3),
     _P("mesh_damping_ratio", 0.05, "", "Damping ratio of the mesh, c_h/(2 m_c omega_n).",
        "operating", 0.0, 1.0),
+    _P("drive_stiffness_nm_per_rad", 0.0, "N*m/rad", "Torsional stiffness, referred to the "
+       "driving shaft, of the drive train holding both shafts to their speeds (motor and load "
+       "at constant speed, couplings split as the gears' inertias; docs/model.md section 5); "
+       "0 = constant torques, the paper's free gears.", "operating", 0.0, 1e6, live=True),
     # --- bearings ---------------------------------------------------------------------------
     _P("bearing_stiffness_n_per_m", 3e8, "N/m", "Radial stiffness of each bearing along the "
        "line of action.", "bearing", 1e5, 1e11),

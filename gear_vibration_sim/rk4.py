@@ -62,6 +62,7 @@ from gear_vibration_sim.model import (
     GAIN_ROW,
     I_BACKLASH,
     I_CLEARANCE,
+    I_DRIVE,
     I_HUNTING,
     I_K11,
     I_K22,
@@ -186,7 +187,8 @@ def tangent_stage(q, kq, stage, c, y1, y2, dte, dte_v, terms, p, tables, qt):
         kq[stage, j, Y2] = qt[Y2_VELOCITY]
         kq[stage, j, Y2_VELOCITY] = da2
         kq[stage, j, P] = qt[P_VELOCITY]
-        kq[stage, j, P_VELOCITY] = (f_w - 1.0) * dw + da1 - da2
+        drive = qt[P] - qt[Y1] + qt[Y2] if bearings else qt[P]
+        kq[stage, j, P_VELOCITY] = (f_w - 1.0) * dw - p[I_DRIVE] * drive + da1 - da2
         kq[stage, j, PHASE] = 0.0
 
 

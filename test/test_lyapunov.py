@@ -126,15 +126,19 @@ def test_square_wave_stiffness_in_contact_decays_at_minus_zeta():
     np.testing.assert_allclose(spec, [-0.05, -0.05], rtol=2e-3)
 
 
-def test_inside_the_parametric_tongue_the_exponents_split_as_floquet_says():
-    zeta, eps, omega = 0.05, 0.1, 2.0
-    s = system("torsional", omega, mean_force=3.0, error_amplitude=0.02, stiffness_variation=eps)
+@pytest.mark.parametrize("drive, omega", [(0.0, 2.0), (0.44, 2.4)])
+def test_inside_the_parametric_tongue_the_exponents_split_as_floquet_says(drive, omega):
+    # a drive train's spring kappa adds to the stiffness: the principal tongue moves to
+    # Omega = 2 sqrt(1 + kappa) (2.4 for kappa = 0.44, where the free pair's exponents do not split)
+    zeta, eps = 0.05, 0.1
+    s = system("torsional", omega, mean_force=3.0, error_amplitude=0.02, stiffness_variation=eps,
+               drive_stiffness=drive)
     assert min_dte(s) > 1.0
     T = 2 * np.pi / omega
 
-    def variational(t, z):  # delta'' + 2 zeta delta' + (1 - eps cos(omega t)) delta = 0
+    def variational(t, z):  # delta'' + 2 zeta delta' + (1 + kappa - eps cos(omega t)) delta = 0
         m = z.reshape(2, 2)
-        a = np.array([[0.0, 1.0], [-(1 - eps * np.cos(omega * t)), -2 * zeta]])
+        a = np.array([[0.0, 1.0], [-(1 + drive - eps * np.cos(omega * t)), -2 * zeta]])
         return (a @ m).ravel()
     mono = solve_ivp(variational, (0, T), np.eye(2).ravel(), method="DOP853", rtol=1e-12,
                      atol=1e-12).y[:, -1].reshape(2, 2)

@@ -31,10 +31,11 @@ def _systems():
     common = dict(damping_ratio=0.05, mean_force=0.3, error_amplitude=0.2, backlash=0.5,
                   excitation_frequency=1.3)
     yield unit_system(parameter_vector("gear-bearing", **common, **BEARING,
-                                       bearing_clearance=0.1, bearing_load=(0.1, -0.2)), k, g)
+                                       bearing_clearance=0.1, bearing_load=(0.1, -0.2),
+                                       drive_stiffness=0.15), k, g)
     yield unit_system(parameter_vector("gear-bearing", **common, **BEARING, sinusoidal=True,
                                        stiffness_variation=0.2), k, g)
-    yield unit_system(parameter_vector("torsional", **common), k, g)
+    yield unit_system(parameter_vector("torsional", **common, drive_stiffness=0.4), k, g)
     # two tooth pairs with deviations (excess material on pair 0, less on pair 1): at p = 0.2
     # (p - b = -0.3) pair 0 is compressed and pair 1 apart, the per-pair path of elastic_force
     pairs = np.vstack([0.6 + 0.1 * np.cos(2 * np.pi * phase),
@@ -63,7 +64,8 @@ def test_per_pair_force_is_the_sum_over_the_pairs():
 
 
 @pytest.mark.parametrize("system", list(_systems()),
-                         ids=["table", "sinusoid", "torsional", "deviations"])
+                         ids=["table-drive-train", "sinusoid", "torsional-drive-train",
+                              "deviations"])
 @pytest.mark.parametrize("p_value", [1.7, 0.2, -1.9])  # in contact, in the gap, back flank
 def test_jacobian_matches_central_differences(system, p_value):
     # phase in the middle of a table cell, y away from the clearance edges (±0.1)
@@ -80,10 +82,13 @@ def test_jacobian_matches_central_differences(system, p_value):
     assert np.all(jac[PHASE] == 0.0)
 
 
-def test_initial_state_is_static_equilibrium_and_mesh_force_balances_load():
+@pytest.mark.parametrize("drive", [0.0, 0.3])    # free gears; a drive train's couplings
+def test_initial_state_is_static_equilibrium_and_mesh_force_balances_load(drive):
+    # with a drive train the couplings carry the mean force at rest (model docstring)
     vector = parameter_vector("gear-bearing", damping_ratio=0.05, mean_force=0.4,
                               error_amplitude=0.0, backlash=1.0, excitation_frequency=0.7,
-                              **BEARING, bearing_clearance=0.2, bearing_load=(0.1, 0.3))
+                              **BEARING, bearing_clearance=0.2, bearing_load=(0.1, 0.3),
+                              drive_stiffness=drive)
     system = unit_system(vector)
     x = system.initial_state()
     np.testing.assert_allclose(_rhs(system, x)[:6], 0.0, atol=1e-14)
@@ -96,13 +101,15 @@ def test_initial_state_is_static_equilibrium_and_mesh_force_balances_load():
 
 
 @pytest.mark.parametrize("force", [0.4, -0.4])   # working flanks, back flanks
-def test_initial_state_balances_friction_on_either_flank(force):
+@pytest.mark.parametrize("drive", [0.0, 0.3])
+def test_initial_state_balances_friction_on_either_flank(force, drive):
     # constant k̄ = 1 and friction gain g: W = F_m + g W_c on the working flanks, F_m − g W on the
     # back ones (friction opposes the sliding whichever flanks touch)
     g = 0.06
     system = unit_system(parameter_vector("torsional", damping_ratio=0.05, mean_force=force,
                                           error_amplitude=0.0, backlash=1.0,
-                                          excitation_frequency=0.7), gain_table=np.full(8, g))
+                                          excitation_frequency=0.7, drive_stiffness=drive),
+                         gain_table=np.full(8, g))
     x = system.initial_state()
     assert abs(_rhs(system, x)[model.P_VELOCITY]) < 1e-14
     assert x[P] == pytest.approx(force / (1 - g) + 1 if force > 0 else force / (1 + g) - 1)
@@ -186,7 +193,11 @@ def _si_reference(cfg, first_row, times):
     at the stepper's first sample (x = dte + e − y1 + y2, θ2 = 0). Friction needs a normal
     force: none with the teeth apart, max(W, 0) on the working flanks (p > b), max(−W, 0) on the
     back flanks (p < −b), whose pairs sit at the working positions of phase 2φ_P + 1/2 − φ
-    (φ_P: pitch point; mirror image of the pair, teeth p/2 thick).
+    (φ_P: pitch point; mirror image of the pair, teeth p/2 thick). A drive train (friction off)
+    is its two couplings to ends turning at constant speed, k_t1/I1 = k_t2/I2 with the series
+    stiffness k_d referred to the driving shaft, twisted to carry the torques about the mean
+    quasi-static deflection under them (W = F_m, x_s = b + F_m ⟨1/k⟩ − y1 + y2, each bearing
+    at rest).
     """
     pair = geometry.GearPair.from_config(cfg)
     mesh = stiffness.mesh_stiffness(pair, cfg)
@@ -203,6 +214,13 @@ def _si_reference(cfg, first_row, times):
     e_a, b = cfg["transmission_error_m"], cfg["half_backlash_m"]
     n = mesh.phase.size
     ext = np.append(mesh.phase, 1.0)
+    k_d = cfg["drive_stiffness_nm_per_rad"]
+    kt1 = k_d / rb1 ** 2 * (rb1 ** 2 + i1 * rb2 ** 2 / i2)
+    kt2 = kt1 * i2 / i1
+    w_s = t1 / rb1
+    y_s = [load / kb + np.copysign(gap, load) for load in (-fb - w_s, fb + w_s)]
+    ref1 = (b + w_s * np.mean(1 / mesh.stiffness_n_per_m) - y_s[0] + y_s[1]) / rb1   # θ2 = 0
+    assert k_d == 0.0 or cfg["friction_coefficient"] == 0.0
 
     def periodic(values):
         return lambda phi: np.interp(phi % 1.0, ext, np.append(values, values[0]))
@@ -231,8 +249,8 @@ def _si_reference(cfg, first_row, times):
         m_1, m_2 = friction_torques(p, w, phi)
         return [v1, (-cb1 * v1 - kb * model.dead_zone(y1, gap) - w - fb) / m1,
                 v2, (-cb2 * v2 - kb * model.dead_zone(y2, gap) + w + fb) / m2,
-                w1, (t1 - rb1 * w + m_1) / i1,
-                w2, (-t1 * rb2 / rb1 + rb2 * w + m_2) / i2]
+                w1, (t1 - kt1 * (th1 - ref1) - rb1 * w + m_1) / i1,
+                w2, (-t1 * rb2 / rb1 - kt2 * th2 + rb2 * w + m_2) / i2]
 
     col = {c: first_row[i] for i, c in enumerate(CHANNELS)}
     x0 = col["dte_m"] + e_a - col["y1_m"] + col["y2_m"]
@@ -259,7 +277,11 @@ def _si_reference(cfg, first_row, times):
     {"load_torque_nm": 5.0, "transmission_error_m": 2e-5, "half_backlash_m": 5e-6,
      "speed_rpm": 6000.0, "friction_model": "constant", "friction_coefficient": 0.08,
      "internal_steps_per_sample": 128},
-], ids=["contact-friction-clearance", "contact-loss", "back-flank"])
+    # a stiff drive train holding both shafts (preloaded bearings with clearance)
+    {"drive_stiffness_nm_per_rad": 1e5, "friction_model": "constant",
+     "friction_coefficient": 0.0, "bearing_clearance_m": 2e-6, "bearing_static_load_n": 500.0,
+     "transmission_error_m": 5e-6},
+], ids=["contact-friction-clearance", "contact-loss", "back-flank", "drive-train"])
 def test_physical_entry_follows_newtons_laws_in_si(changes):
     cfg = params.updated(params.defaults(), {"stiffness_table_points": 256,
                                              "internal_steps_per_sample": 16, **changes})
@@ -465,15 +487,18 @@ def test_what_a_dimensionless_recorded_run_does_not_read_leaves_its_samples_unch
                                   base), name
 
 
-def test_decay_rates_are_those_of_the_linear_equations_in_si():
+@pytest.mark.parametrize("drive_nm_per_rad", [0.0, 2e5])
+def test_decay_rates_are_those_of_the_linear_equations_in_si(drive_nm_per_rad):
     """System.decay_rates_per_s (the Jacobian at the start, averaged over a mesh cycle) against
     the eigenvalues of the SI equations assembled here from the gears and bearings, friction
     off, at the mean mesh stiffness k_m: q = (y1, y2, x), p = x + y1 − y2 = d·q,
-    M q̈ + C q̇ + K q = 0 with M = diag(m1, m2, m_c), K = diag(k_b, k_b, 0) + k_m d dᵀ,
-    C = diag(c_b1, c_b2, 0) + c_h d dᵀ, c_h = 2ζ m_c ω_n, c_bi = 2ζ_b √(k_b m_i) (module
-    docstring); and the torsional pair's p″ + 2ζp′ + k̄p = 0: σ = ζ ω_n whatever k̄."""
+    M q̈ + C q̇ + K q = 0 with M = diag(m1, m2, m_c), K = diag(k_b, k_b, κ) + k_m d dᵀ,
+    C = diag(c_b1, c_b2, 0) + c_h d dᵀ, c_h = 2ζ m_c ω_n, c_bi = 2ζ_b √(k_b m_i), κ = k_d/r_b1²
+    the drive train's spring on the relative rotation x (module docstring); and the torsional
+    pair's p″ + 2ζp′ + (k̄ + κ̄) p = 0: σ = ζ ω_n whatever k̄ and κ̄."""
     cfg = params.updated(params.defaults(), {"friction_model": "constant",
-                                             "friction_coefficient": 0.0})
+                                             "friction_coefficient": 0.0,
+                                             "drive_stiffness_nm_per_rad": drive_nm_per_rad})
     system = model.build_system(cfg)
     pair = geometry.GearPair.from_config(cfg)
     m1, m2 = pair.mass_1_kg, pair.mass_2_kg
@@ -484,7 +509,7 @@ def test_decay_rates_are_those_of_the_linear_equations_in_si():
     kb, zb = cfg["bearing_stiffness_n_per_m"], cfg["bearing_damping_ratio"]
     d = np.array([1.0, -1.0, 1.0])
     mass = np.diag([m1, m2, m_c])
-    k = np.diag([kb, kb, 0.0]) + k_m * np.outer(d, d)
+    k = np.diag([kb, kb, drive_nm_per_rad / pair.base_radius_1_m ** 2]) + k_m * np.outer(d, d)
     c = (np.diag([2 * zb * math.sqrt(kb * m1), 2 * zb * math.sqrt(kb * m2), 0.0])
          + 2 * cfg["mesh_damping_ratio"] * m_c * w_n * np.outer(d, d))
     a = np.block([[np.zeros((3, 3)), np.eye(3)],
@@ -497,3 +522,38 @@ def test_decay_rates_are_those_of_the_linear_equations_in_si():
     np.testing.assert_allclose(torsional.decay_rates_per_s(),
                                cfg["mesh_damping_ratio"] * torsional.scales.omega_n_rad_s,
                                rtol=1e-12)
+
+
+# --- the drive train -------------------------------------------------------------------------
+
+def _first_order_n(cfg, revolutions=10):
+    """Amplitude (N) of the mesh force's first driving-shaft order over ``revolutions`` after
+    5 revolutions of start-up."""
+    stepper = Stepper(cfg, sensor=False)
+    per_rev = round(cfg["sample_rate_hz"] * 60 / cfg["speed_rpm"])
+    stepper.advance(5 * per_rev)
+    w = stepper.advance(revolutions * per_rev)[:, CHANNELS.index("mesh_force_n")]
+    return 2 * abs(np.mean(w * np.exp(-2j * np.pi * np.arange(w.size) / per_rev))), w.mean()
+
+
+def test_a_drive_train_turns_an_eccentricity_into_load_modulation():
+    """The driving gear's eccentricity e = 20 µm approaches the flanks once per revolution
+    (25 Hz). Against a drive train of κ = k_d/r_b1² on the relative rotation, far below every
+    mode (the slowest, the bearings', near 3 kHz) the mesh force's first shaft order is the
+    quasi-static e / (1/κ + 1/k_m + 2/k_b): the couplings, the mesh at its mean stiffness and
+    both bearings along the line of action in series (docs/faults.md, Eccentricity). Free
+    gears take the approach up by their relative rotation: a few newtons. The couplings carry
+    the mean torque (the mean mesh force within 0.2 % of the free gears')."""
+    cfg = params.updated(params.defaults(), {"friction_model": "constant",
+                                             "friction_coefficient": 0.0,
+                                             "eccentricity_driving_m": 20e-6})
+    pair = geometry.GearPair.from_config(cfg)
+    k_m = stiffness.mesh_stiffness(pair, cfg).mean_n_per_m
+    free, free_mean = _first_order_n(cfg)
+    for k_d in (5e3, 6.7e4):          # a soft coupling; a 40 mm steel shaft of 0.3 m
+        got, mean = _first_order_n(params.updated(cfg, {"drive_stiffness_nm_per_rad": k_d}))
+        kappa = k_d / pair.base_radius_1_m ** 2
+        want = 20e-6 / (1 / kappa + 1 / k_m + 2 / cfg["bearing_stiffness_n_per_m"])
+        assert got == pytest.approx(want, rel=0.02), k_d
+        assert mean == pytest.approx(free_mean, rel=2e-3)
+        assert free < 0.05 * got

@@ -249,3 +249,21 @@ def test_eccentricity_grows_the_sidebands_without_an_impulse():
     assert found[-1, 2] > 3 * found[0, 2], found
     crack = _series(0, "crack")[1]
     assert np.all(found[1:, :2] < 0.6 * crack[:2]), (found, crack)
+
+
+def test_with_a_drive_train_the_eccentricity_modulates_the_load_in_proportion():
+    """The same eccentricities with both shafts held through couplings of 20 kN·m/rad
+    (docs/model.md §5): the approach now makes load, ΔW = e/(1/κ + 1/k_m + 2/k_b) at f_driving
+    (about 400 N at 20 um), an amplitude modulation of every tooth's mesh with an index ∝ e.
+    Its sidebands are proportional to e (the healthy gear's 0.00024 m/s² of noise aside) and
+    many times the free gears' (the contact shift's), and still no impulse: FM4 and NA4 below
+    the shallowest crack's."""
+    script = _script()
+    drive = (("drive_stiffness_nm_per_rad", 2e4),)
+    found = np.array([script.signature(0, drive + (("eccentricity_driving_m", e),))
+                      for e in (10e-6, 20e-6, 40e-6)])
+    np.testing.assert_allclose(found[:, 2] / found[0, 2], [1, 2, 4], rtol=0.05)
+    free = _series(0, "eccentricity")[1:]
+    assert np.all(found[:, 2] > 8 * free[:, 2]), (found, free)
+    crack = _series(0, "crack")[1]
+    assert np.all(found[:, :2] < 0.6 * crack[:2]), (found, crack)
