@@ -67,6 +67,7 @@ gear_vibration:
     eccentricity_phase_driven_deg: 0.0  # [deg] a finite number, -360 ≤ eccentricity_phase_driven_deg ≤ 360 deg
     accuracy_grade: 0  # an integer, 0 ≤ accuracy_grade ≤ 11
     accuracy_seed: 0  # an integer, 0 ≤ accuracy_seed ≤ 2147483647
+    accuracy_gear: both  # one of 'both', 'driving', 'driven'
     # dimensionless
     damping_ratio: 0.05  # a finite number, 0 ≤ damping_ratio ≤ 2
     stiffness_variation: 0.2  # a finite number, 0 ≤ stiffness_variation ≤ 0.99

@@ -140,21 +140,24 @@ def _pitch_deviations(rng: np.random.Generator, teeth: int,
     return f * scale
 
 
-def draw_deviations(pair: GearPair, grade: int,
-                    seed: int) -> tuple[ToothDeviations, ToothDeviations]:
+def draw_deviations(pair: GearPair, grade: int, seed: int,
+                    gears: str = "both") -> tuple[ToothDeviations, ToothDeviations]:
     """Per-tooth deviations of gear 1 and gear 2 for flank tolerance class ``grade`` (0 =
     perfect: zeros), drawn with ``numpy.random.default_rng(seed)`` as the module docstring
-    says; the same seed gives the same gears.
+    says; the same seed gives the same gears. ``gears`` ``'driving'`` or ``'driven'`` keeps
+    that gear's draw and makes the other perfect (a gear of the class meshing with a perfect
+    one: the same teeth as with ``'both'``).
     """
     teeth = (pair.teeth_1, pair.teeth_2)
-    if grade == 0:
-        return (ToothDeviations(np.zeros(teeth[0]), np.zeros(teeth[0])),
-                ToothDeviations(np.zeros(teeth[1]), np.zeros(teeth[1]), driven=True))
     rng = np.random.default_rng(seed)
     out = []
-    for z, driven in zip(teeth, (False, True), strict=True):
-        tol = FlankTolerances.of(grade, z * pair.module_m, pair.module_m)
-        pitch = _pitch_deviations(rng, z, tol)
-        slope = rng.uniform(-tol.profile_slope_m, tol.profile_slope_m, z)
-        out.append(ToothDeviations(pitch, slope, driven))
+    for z, gear in zip(teeth, ("driving", "driven"), strict=True):
+        pitch, slope = np.zeros(z), np.zeros(z)
+        if grade > 0:
+            tol = FlankTolerances.of(grade, z * pair.module_m, pair.module_m)
+            drawn = _pitch_deviations(rng, z, tol)
+            profile = rng.uniform(-tol.profile_slope_m, tol.profile_slope_m, z)
+            if gears in ("both", gear):
+                pitch, slope = drawn, profile
+        out.append(ToothDeviations(pitch, slope, gear == "driven"))
     return out[0], out[1]

@@ -89,6 +89,7 @@ class Faults:
     eccentricity_phase_driven_deg: float = 0.0
     accuracy_grade: int = 0
     accuracy_seed: int = 0
+    accuracy_gear: str = "both"
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any]) -> Faults:
@@ -115,6 +116,12 @@ class Faults:
     def has_breakage(self) -> bool:
         """A tooth with part of its addendum lost."""
         return self.breakage_ratio > 0
+
+    def has_accuracy(self, gear: str) -> bool:
+        """Whether ``gear`` (``driving``, ``driven``) has the accuracy grade's per-tooth
+        deviations (a grade above 0, on both gears or on this one).
+        """
+        return self.accuracy_grade > 0 and self.accuracy_gear in ("both", gear)
 
     def checked(self, pair: GearPair) -> Faults:
         """``self`` if every fault fits ``pair``, else :class:`ParameterError` naming the field.
@@ -180,8 +187,10 @@ class Faults:
                                          f"{s_lo:.6g} to {s_hi:.6g} m, lies on the part the "
                                          "breakage removed and would change nothing)")
         if self.accuracy_grade > 0:       # within ISO 1328-1's scope: raises naming the grade
-            for teeth in (pair.teeth_1, pair.teeth_2):
-                FlankTolerances.of(self.accuracy_grade, teeth * pair.module_m, pair.module_m)
+            for gear, teeth in zip(GEARS, (pair.teeth_1, pair.teeth_2), strict=True):
+                if self.has_accuracy(gear):
+                    FlankTolerances.of(self.accuracy_grade, teeth * pair.module_m,
+                                       pair.module_m)
         limit = MAX_DEVIATION_MODULES * pair.module_m
         for name in ("wear_depth_driving_m", "wear_depth_driven_m", "eccentricity_driving_m",
                      "eccentricity_driven_m"):
@@ -238,7 +247,8 @@ def labels(faults: Faults) -> dict[str, str]:
     if eccentric:
         found["eccentricity"] = "eccentricity " + ", ".join(eccentric)
     if f.accuracy_grade > 0:
-        found["accuracy"] = f"accuracy grade {f.accuracy_grade} seed {f.accuracy_seed}"
+        found["accuracy"] = (f"accuracy grade {f.accuracy_grade} seed {f.accuracy_seed}"
+                             + ("" if f.accuracy_gear == "both" else f" {f.accuracy_gear}"))
     return found
 
 
@@ -273,6 +283,8 @@ def _on_gear(faults: Faults, kind: str, gear: str) -> bool:
     if kind in ("wear", "eccentricity"):
         prefix = "wear_depth" if kind == "wear" else "eccentricity"
         return getattr(faults, f"{prefix}_{gear}_m") > 0
+    if kind == "accuracy":
+        return faults.has_accuracy(gear)
     return getattr(faults, f"{kind}_gear") == gear
 
 

@@ -113,8 +113,9 @@ def _content(faults: F.Faults) -> dict[int, bool]:
                             ("breakage", faults.has_breakage)):
         if present:
             content[F.gear_number(getattr(faults, f"{prefix}_gear"))] = True
-    if faults.accuracy_grade > 0:
-        content = {1: True, 2: True}
+    for gear in F.GEARS:
+        if faults.has_accuracy(gear):
+            content[F.gear_number(gear)] = True
     return content
 
 
@@ -396,7 +397,8 @@ class RevolutionMesh:
                    healthy_friction=np.array([period.force_ratio, period.torque_arm_driving_m]),
                    friction_cycles=none, cycle_friction=np.zeros((2, 0, n)), pair=pair,
                    tooth_deviations=(draw_deviations(pair, faults.accuracy_grade,
-                                                     faults.accuracy_seed)
+                                                     faults.accuracy_seed,
+                                                     faults.accuracy_gear)
                                      if faults.accuracy_grade > 0 else ()),
                    wear_depth_m=(faults.wear_depth_driving_m, faults.wear_depth_driven_m),
                    eccentric_approach_m=turns, early_cycle=early_cycle,

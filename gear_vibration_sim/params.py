@@ -273,6 +273,10 @@ _CORE: tuple[Param, ...] = (
        "faults", 0, 11, live=True),
     _P("accuracy_seed", 0, "", "Seed of the per-tooth deviations drawn within the class.",
        "faults", 0, 2**31 - 1, live=True),
+    _P("accuracy_gear", "both", "", "Gears with the accuracy grade's per-tooth deviations: "
+       "both, or the driving or driven gear alone (the other perfect; a seed draws the same "
+       "teeth for it as with both).", "faults", choices=("both", "driving", "driven"),
+       live=True),
     # --- dimensionless set (parameter_set 'dimensionless'; paper eq. 29) --------------------
     _P("damping_ratio", 0.05, "", "Mesh damping ratio zeta (xi_33).", "dimensionless",
        0.0, 2.0),

@@ -452,6 +452,8 @@ def test_a_series_changes_the_fault_when_a_present_fault_differs_at_all():
     cfg = params.defaults()
     assert not F.changes_the_fault(cfg, "spall_length_m", [1e-3, 2e-3])
     assert not F.changes_the_fault(cfg, "accuracy_seed", [0, 1, 2])
+    assert not F.changes_the_fault(cfg, "accuracy_gear", ["both", "driven"])
+    assert F.changes_the_fault({**cfg, "accuracy_grade": 5}, "accuracy_gear", ["both", "driven"])
     assert not F.changes_the_fault(cfg, "eccentricity_phase_driving_deg", [0.0, 90.0])
     assert F.changes_the_fault(cfg, "crack_depth_m", [0.0, 1e-3])
     assert F.changes_the_fault(cfg, "crack_depth_m", [1.0000001e-3, 1.0000002e-3])
@@ -616,6 +618,7 @@ def test_the_condition_is_what_a_pipeline_finds_on_the_pair_and_on_each_gear(cfg
     ({"eccentricity_driven_m": 1e-5}, "eccentricity_phase_driving_deg",
      ("eccentricity_driving_m",)),
     ({}, "accuracy_seed", ("accuracy_grade",)),
+    ({}, "accuracy_gear", ("accuracy_grade",)),
     ({"crack_depth_m": 1e-3}, "crack_tooth", ()),
     ({}, "wear_depth_driving_m", ()),              # a gear's own wear acts alone
     ({}, "eccentricity_driving_m", ()),
@@ -624,3 +627,15 @@ def test_the_condition_is_what_a_pipeline_finds_on_the_pair_and_on_each_gear(cfg
 ])
 def test_missing_sizes_are_those_still_zero_that_the_field_needs(cfg, name, missing):
     assert F.missing_sizes(cfg, name) == missing
+
+
+def test_an_accuracy_grade_on_one_gear_is_labelled_and_checked_on_that_gear():
+    """accuracy_gear: the label names the gear (both: as before); the ISO scope is checked
+    on the gears that have the grade."""
+    assert F.describe(F.Faults(accuracy_grade=5, accuracy_seed=2)) == "accuracy grade 5 seed 2"
+    one = F.Faults(accuracy_grade=5, accuracy_seed=2, accuracy_gear="driven")
+    assert F.describe(one) == "accuracy grade 5 seed 2 driven"
+    assert (one.has_accuracy("driving"), one.has_accuracy("driven")) == (False, True)
+    assert F.condition(one, "driven") == "healthy"            # a gear's quality, not a fault
+    with pytest.raises(ParameterError, match="accuracy_gear"):
+        F.Faults.from_config({"accuracy_gear": "sun"})

@@ -212,6 +212,29 @@ def test_accuracy_grade_zero_gives_no_deviation_and_grade_six_stays_within_iso()
                                           table.cycles))
 
 
+def test_an_accuracy_grade_on_one_gear_is_that_gears_share_of_both():
+    """accuracy_gear: the driving or driven gear alone keeps the teeth the seed draws for it
+    with both (the other gear perfect), so the tables repeat after its own teeth, and the two
+    one-gear tables add up to the both-gear one (a pair's deviation is its two teeth's sum)."""
+    pair, both = build(config(accuracy_grade=6, accuracy_seed=5))
+    d1, d2 = draw_deviations(pair, 6, 5)
+    alone = {}
+    for gear, z, kept, perfect in (("driving", pair.teeth_1, d1, 1), ("driven", pair.teeth_2,
+                                                                     d2, 0)):
+        drawn = draw_deviations(pair, 6, 5, gear)
+        np.testing.assert_array_equal(drawn[1 - perfect].pitch_m, kept.pitch_m)
+        np.testing.assert_array_equal(drawn[1 - perfect].profile_slope_m, kept.profile_slope_m)
+        assert not np.any(drawn[perfect].pitch_m) and not np.any(drawn[perfect].profile_slope_m)
+        _, alone[gear] = build(config(accuracy_grade=6, accuracy_seed=5, accuracy_gear=gear))
+        assert alone[gear].cycles == z
+    for c in (0, 40, 588):
+        np.testing.assert_allclose(
+            cycle_of(both, "pair_deviation_m", c),
+            cycle_of(alone["driving"], "pair_deviation_m", c % pair.teeth_1)
+            + cycle_of(alone["driven"], "pair_deviation_m", c % pair.teeth_2),
+            rtol=1e-12, atol=1e-20)
+
+
 def test_eccentricity_is_a_once_per_revolution_deviation_of_amplitude_e():
     e, phase = 2e-5, 30.0
     pair, table = build(config(eccentricity_driven_m=e, eccentricity_phase_driven_deg=phase))

@@ -164,6 +164,26 @@ def test_on_perfect_teeth_crack_and_spall_raise_fm4_na4_and_sidebands_monotonica
     assert np.all(found[1:, :2] > 5.5) and np.all(found[0, :2] < 4.5), found
 
 
+@pytest.mark.parametrize("fault", ["crack", "spall"])
+def test_with_the_healthy_gears_class_5_teeth_crack_and_spall_raise_fm4_na4_and_sidebands(
+        fault):
+    """The issue's signature with the healthy gear's per-tooth content: the driven gear of ISO
+    class 5 (accuracy_gear 'driven', seed 0, the default), the faulty driving gear's teeth
+    perfect. The driving gear's TSA over the hunting period cancels every order of the driven
+    gear's content (the comb filter's zeros), so FM4, NA4 and the sidebands at
+    GMF +- k f_driving grow at every step, FM4 and NA4 from ~2.4 to above 7. Over seeds 0-7
+    (docs/faults.md, "Signatures") the spall's rise at every step in all 8, the crack's
+    sidebands in all 8 and its FM4 in 6 (it saturates from 0.5 mm on, within 0.03 after it)."""
+    script = _script()
+    mate = (("accuracy_gear", "driven"),)
+    found = np.array([script.signature(5, mate)]
+                     + [script.signature(5, mate + tuple(changes.items()))
+                        for _, changes in script.SEVERITY[fault]])
+    for column in found.T:
+        assert np.all(np.diff(column) > 0), found
+    assert np.all(found[1:, :2] > 7.0) and np.all(found[0, :2] < 3.0), found
+
+
 def test_on_perfect_teeth_breakage_lifts_fm4_na4_and_grows_the_sidebands():
     """A tooth broken by 10, 25, 50 % of its addendum: the sidebands grow at every step and FM4,
     NA4 stand far above the healthy gear's; their growth is not monotonic (measured 7.7, 8.6,
