@@ -369,12 +369,13 @@ def static_state(p):
 @inline_jit
 def drive_reference(p):
     """x_s, the relative rotation p − y1 + y2 + e (r_b1 θ1 − r_b2 θ2 over b_c) about which the
-    drive train's couplings carry the mean force: the mean over the tables of the
-    quasi-static mesh deflection under :func:`static_load` W̄, b + W̄ ⟨1/k̄⟩ − ⟨S̄/k̄⟩ on the
-    working flanks (k̄ (p − b) + S̄ = W̄ where every pair is compressed) and W̄ ⟨1/k̄⟩ − b on
-    the back ones, with the bearings at rest. So the mean torque through the couplings stays
-    F_m to first order in the stiffness's variation (about the deflection at k̄ = 1 alone it
-    fell by 0.4 % at 67 kN·m/rad for Table 1: ⟨1/k̄⟩ > 1/⟨k̄⟩).
+    drive train's couplings carry the mean force: the mesh's quasi-static deflection under
+    :func:`static_load` W̄ averaged over the tables, b + W̄ C − O on the working flanks and
+    W̄ C − b on the back ones (C, O of :func:`with_table_means`), with the bearings at rest.
+    Below the system's modes the mesh follows that deflection, so the mean torque through the
+    couplings stays F_m (about the deflection at k̄ = 1 it fell by 0.4 % at 67 kN·m/rad for
+    Table 1, ⟨1/k̄⟩ > 1/⟨k̄⟩; with 40 µm of wear, where worn pairs stay apart, a mean of 1/k̄
+    over all pairs made it 2 % high, an outside review).
     """
     w = static_load(p)
     mesh = 0.0
@@ -801,22 +802,72 @@ class System:
         return np.sort(sigma[sigma > 1e-9 * self.scales.omega_n_rad_s])
 
 
+def quasi_static_approach(tables: np.ndarray, w: float) -> tuple[np.ndarray, np.ndarray]:
+    """(u, c) at each sample of the kernel ``tables`` where some pair touches (k̄ > 0): the
+    approach u = p − b at which the working flanks carry the force ``w`` > 0,
+    Σ_j max(k̄_j u + s̄_j, 0) = w (:func:`elastic_force`: a pair with a deviation δ̄_j is
+    compressed above u = −δ̄_j, so a pair set back further than the load presses stays
+    apart), and c = du/dw = 1/Σ k̄_j over the compressed pairs. The sum is piecewise linear and
+    increasing in u: with the pairs' thresholds sorted, the solution lies on the segment below
+    the first threshold where the sum already exceeds ``w``. Without slot columns (no
+    deviations) u = w/k̄.
+    """
+    k_all = tables[:, K_ROW]
+    touching = k_all > 0.0
+    if tables.shape[1] == SLOT_ROWS:
+        c = 1.0 / k_all[touching]
+        return w * c, c
+    k = tables[touching, SLOT_ROWS::2]
+    preload = tables[touching, SLOT_ROWS + 1::2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        threshold = np.where(k > 0.0, -preload / k, np.inf)
+    order = np.argsort(threshold, axis=1)
+    threshold = np.take_along_axis(threshold, order, axis=1)
+    k_sum = np.cumsum(np.take_along_axis(k, order, axis=1), axis=1)
+    s_sum = np.cumsum(np.take_along_axis(preload, order, axis=1), axis=1)
+    # the force where the m-th pair starts to touch, the pairs before it compressed
+    with np.errstate(invalid="ignore"):
+        at_threshold = np.where(np.isfinite(threshold),
+                                np.hstack([np.zeros((len(k), 1)), k_sum[:, :-1]]) * threshold
+                                + np.hstack([np.zeros((len(k), 1)), s_sum[:, :-1]]), np.inf)
+    m = np.sum(at_threshold <= w, axis=1, keepdims=True) - 1   # the last pair compressed
+    k_in = np.take_along_axis(k_sum, m, axis=1)[:, 0]
+    s_in = np.take_along_axis(s_sum, m, axis=1)[:, 0]
+    return (w - s_in) / k_in, 1.0 / k_in
+
+
 def with_table_means(vector: np.ndarray, tables: np.ndarray) -> np.ndarray:
-    """A copy of the parameter ``vector`` with the means of the kernel ``tables`` it goes with:
-    ḡ, ⟨1/k̄⟩ and ⟨S̄/k̄⟩ over the samples (uniform in phase, so the time means at constant
-    speed; the last two where some pair touches); for the analytic sinusoid
-    k̄ = 1 − ε cos 2πφ, ⟨1/k̄⟩ = 1/√(1 − ε²) and no preload.
+    """A copy of the parameter ``vector`` with the means of the kernel ``tables`` it goes with
+    (over the samples, uniform in phase: time means at constant speed): ḡ, and with a drive
+    train the nominal load's quasi-static approach for :func:`drive_reference`:
+    x_s = b + W̄ C − O on the working flanks with C = ⟨c⟩ and O = W̄_0 C − ⟨u⟩
+    (:func:`quasi_static_approach` at the nominal :func:`static_load` W̄_0: exact there,
+    linear in a load profile's departure from it); on the back flanks (W̄_0 < 0, the healthy
+    law) C = ⟨1/k̄⟩, O = 0. For the analytic sinusoid k̄ = 1 − ε cos 2πφ,
+    C = ⟨1/k̄⟩ = 1/√(1 − ε²), O = 0. Without a drive train C = 1, O = 0 (unread).
+    Raises :class:`ParameterError` for a sinusoid with ε ≥ 1 and a drive train (no mean
+    compliance).
     """
     p = np.array(vector, dtype=float)
-    k = tables[:, K_ROW]
     p[I_MEAN_GAIN] = float(np.mean(tables[:, GAIN_ROW]))
+    p[I_MEAN_COMPLIANCE], p[I_MEAN_OFFSET] = 1.0, 0.0
+    if p[I_DRIVE] == 0.0:
+        return p
     if p[I_SINUSOIDAL]:
-        p[I_MEAN_COMPLIANCE] = 1.0 / math.sqrt(1.0 - p[I_EPSILON] ** 2)
-        p[I_MEAN_OFFSET] = 0.0
-    else:                      # over the samples where some pair is in contact (k̄ > 0)
-        touching = k > 0.0
-        p[I_MEAN_COMPLIANCE] = float(np.mean(1.0 / k[touching]))
-        p[I_MEAN_OFFSET] = float(np.mean(preload_column(tables)[touching] / k[touching]))
+        eps = p[I_EPSILON]
+        if not eps < 1.0:
+            raise ParameterError("stiffness_variation", eps, "below 1 with a drive train: "
+                                 "the stiffness 1 − ε cos 2πφ must stay above 0")
+        p[I_MEAN_COMPLIANCE] = 1.0 / math.sqrt(1.0 - eps ** 2)
+        return p
+    w0 = float(static_load(p))
+    if w0 > 0.0:
+        u, c = quasi_static_approach(tables, w0)
+        p[I_MEAN_COMPLIANCE] = float(np.mean(c))
+        p[I_MEAN_OFFSET] = w0 * p[I_MEAN_COMPLIANCE] - float(np.mean(u))
+    else:
+        k = tables[:, K_ROW]
+        p[I_MEAN_COMPLIANCE] = float(np.mean(1.0 / k[k > 0.0]))
     return p
 
 

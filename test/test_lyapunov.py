@@ -240,6 +240,31 @@ def test_orbits_losing_contact_match_the_floquet_multipliers_of_the_flow(omega, 
     np.testing.assert_allclose(spec, floquet, rtol=5e-3)
 
 
+def test_a_drive_train_on_the_gear_bearing_model_has_the_floquet_exponents_of_the_flow():
+    """The tangent vectors of the gear-bearing model with a drive train (kappa = 0.5 on the
+    relative rotation p - y1 + y2 + e, rk4.tangent_stage) against the Floquet multipliers of
+    the period map by central differences of DOP853 flows of the equations themselves (no
+    variational equations): a periodic orbit in contact. Without the drive train's y terms
+    in the tangent the second exponent is 6 % off (an outside review)."""
+    s = system("gear-bearing", 0.6, mean_force=0.5, error_amplitude=0.02, drive_stiffness=0.5)
+    assert min_dte(s) > 1.0
+    T = 2 * np.pi / 0.6
+    f, dims = nonautonomous_rhs(s)
+
+    def flow(y, periods=1):
+        return solve_ivp(f, (0, periods * T), y, method="DOP853", rtol=1e-12,
+                         atol=1e-13).y[:, -1]
+    y = flow(s.initial_state()[dims], 150)          # onto the attracting orbit
+    eps = 1e-6
+    jac = np.column_stack([(flow(y + eps * e) - flow(y - eps * e)) / (2 * eps)
+                           for e in np.eye(len(dims))])
+    floquet = np.sort(np.log(np.abs(np.linalg.eigvals(jac))) / T)[::-1]
+    x0 = np.zeros(model.STATE_SIZE)
+    x0[dims] = y
+    spec = system_exponents(s, x0=x0, periods=300, transient_periods=20, n_exponents=6)
+    np.testing.assert_allclose(spec, floquet, rtol=1e-2)
+
+
 def test_with_profile_deviations_and_contact_loss_both_methods_agree():
     """40 µm of wear on both Table 1 gears at 2 N·m: the working flanks part and touch again
     hundreds of times per 5 mesh periods, at p = b − δ̄_high (the first pair to touch), where the

@@ -550,10 +550,65 @@ def test_a_drive_train_turns_an_eccentricity_into_load_modulation():
     pair = geometry.GearPair.from_config(cfg)
     k_m = stiffness.mesh_stiffness(pair, cfg).mean_n_per_m
     free, free_mean = _first_order_n(cfg)
-    for k_d in (5e3, 6.7e4):          # a soft coupling; a 40 mm steel shaft of 0.3 m
+    for k_d in (5e3, 6.7e4):    # a soft coupling; one 40 mm steel shaft of 0.3 m (driven rigid)
         got, mean = _first_order_n(params.updated(cfg, {"drive_stiffness_nm_per_rad": k_d}))
         kappa = k_d / pair.base_radius_1_m ** 2
         want = 20e-6 / (1 / kappa + 1 / k_m + 2 / cfg["bearing_stiffness_n_per_m"])
         assert got == pytest.approx(want, rel=0.02), k_d
         assert mean == pytest.approx(free_mean, rel=2e-3)
         assert free < 0.05 * got
+
+
+@pytest.mark.parametrize("drive_nm_per_rad", [0.0, 6.7e4, 1e6])
+def test_the_step_bound_holds_the_stiffest_mode(drive_nm_per_rad):
+    """System.highest_frequency (the RK4 step rule's bound) at or above the highest undamped
+    frequency of the linear equations at the largest mesh stiffness, drive train included:
+    q = (y1, y2, p), q'' = -A q, the square root of A's largest eigenvalue (at 1 MN*m/rad
+    the bound without the drive train's terms was 1.47 against 1.83, an outside review)."""
+    system = model.build_system(params.updated(
+        params.defaults(), {"drive_stiffness_nm_per_rad": drive_nm_per_rad}))
+    p = system.params
+    k, kappa = float(np.max(system.k_table)), p[model.I_DRIVE]
+    mr1, mr2, k11, k22 = (p[i] for i in (model.I_MR1, model.I_MR2, model.I_K11, model.I_K22))
+    a = np.array([[k11 + mr1 * k, 0.0, mr1 * k],
+                  [0.0, k22 + mr2 * k, -mr2 * k],
+                  [k11 - kappa, kappa - k22, k * (1 + mr1 + mr2) + kappa]])
+    assert system.highest_frequency >= math.sqrt(np.max(np.linalg.eigvals(a).real))
+
+
+def test_the_quasi_static_approach_is_the_root_of_the_pairs_force():
+    """model.quasi_static_approach against a root finder on the pairs' force
+    sum_j max(k_j u + s_j, 0) = w sample by sample (scipy brentq), with pairs set back so far
+    that some stay apart, and its slope c = du/dw against a difference quotient."""
+    from scipy.optimize import brentq
+    rng = np.random.default_rng(3)
+    n = 200
+    pairs = rng.uniform(0.2, 0.8, (3, n)) * (rng.uniform(size=(3, n)) > 0.2)
+    pairs[0] = np.maximum(pairs[0], 0.1)                      # some pair touches everywhere
+    deviation = rng.uniform(-2.0, 1.0, (3, n))
+    tables = model.kernel_tables(pairs.sum(0), np.zeros(n), pairs, deviation)
+    w = 0.7
+    u, c = model.quasi_static_approach(tables, w)
+
+    def force(x, i):
+        return np.sum(np.maximum(pairs[:, i] * (x + deviation[:, i]), 0.0)) - w
+    want = np.array([brentq(force, -10.0, 10.0, args=(i,), xtol=1e-14) for i in range(n)])
+    np.testing.assert_allclose(u, want, rtol=0, atol=1e-12)
+    apart = (pairs > 0) & (want[None, :] + deviation < 0)
+    assert apart.any()                                         # the case the mean missed
+    up, _ = model.quasi_static_approach(tables, w + 1e-7)
+    np.testing.assert_allclose(c, (up - u) / 1e-7, rtol=1e-6)
+
+
+@pytest.mark.parametrize("teeth", [{}, {"wear_depth_driven_m": 40e-6}, {"accuracy_grade": 6}])
+def test_the_couplings_carry_the_set_torque_whatever_the_teeth(teeth):
+    """The mean mesh force with a stiff drive train (1 MN*m/rad) equals the free gears' within
+    0.5 %: the couplings' reference follows the quasi-static approach, also where worn pairs
+    stay apart (40 um of wear, deeper than the 5 um static deflection: a mean of the
+    compliance over every pair made it 4 % high, an outside review)."""
+    cfg = params.updated(params.defaults(), {"friction_model": "constant",
+                                             "friction_coefficient": 0.0, **teeth})
+    _, free = _first_order_n(cfg, revolutions=5)
+    _, held = _first_order_n(params.updated(cfg, {"drive_stiffness_nm_per_rad": 1e6}),
+                             revolutions=5)
+    assert held == pytest.approx(free, rel=5e-3)
