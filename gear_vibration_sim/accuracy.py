@@ -55,6 +55,7 @@ import numpy as np
 
 from gear_vibration_sim.errors import ParameterError
 from gear_vibration_sim.geometry import GearPair
+from gear_vibration_sim.params import SCHEMA
 
 MAX_GRADE = 11
 """Coarsest flank tolerance class of ISO 1328-1:2013."""
@@ -146,18 +147,20 @@ def draw_deviations(pair: GearPair, grade: int, seed: int,
     perfect: zeros), drawn with ``numpy.random.default_rng(seed)`` as the module docstring
     says; the same seed gives the same gears. ``gears`` ``'driving'`` or ``'driven'`` keeps
     that gear's draw and makes the other perfect (a gear of the class meshing with a perfect
-    one: the same teeth as with ``'both'``).
+    one: the same teeth as with ``'both'``, the perfect gear's 2 z numbers drawn and unused;
+    its ISO scope is not checked).
     """
+    SCHEMA["accuracy_gear"].validate(gears)     # one of its choices, or the error naming them
     teeth = (pair.teeth_1, pair.teeth_2)
     rng = np.random.default_rng(seed)
     out = []
-    for z, gear in zip(teeth, ("driving", "driven"), strict=True):
+    for z, gear in zip(teeth, SCHEMA["crack_gear"].choices, strict=True):  # driving, driven
         pitch, slope = np.zeros(z), np.zeros(z)
-        if grade > 0:
+        if grade > 0 and gears in ("both", gear):
             tol = FlankTolerances.of(grade, z * pair.module_m, pair.module_m)
-            drawn = _pitch_deviations(rng, z, tol)
-            profile = rng.uniform(-tol.profile_slope_m, tol.profile_slope_m, z)
-            if gears in ("both", gear):
-                pitch, slope = drawn, profile
+            pitch = _pitch_deviations(rng, z, tol)
+            slope = rng.uniform(-tol.profile_slope_m, tol.profile_slope_m, z)
+        elif grade > 0:
+            rng.random(2 * z)           # its pitches and slopes: the mate's teeth as with both
         out.append(ToothDeviations(pitch, slope, gear == "driven"))
     return out[0], out[1]

@@ -283,8 +283,6 @@ def _on_gear(faults: Faults, kind: str, gear: str) -> bool:
     if kind in ("wear", "eccentricity"):
         prefix = "wear_depth" if kind == "wear" else "eccentricity"
         return getattr(faults, f"{prefix}_{gear}_m") > 0
-    if kind == "accuracy":
-        return faults.has_accuracy(gear)
     return getattr(faults, f"{kind}_gear") == gear
 
 

@@ -21,8 +21,8 @@ rotation and 0 at phi_c = 0: theta_1 = 2 pi frac(phi_c / z1), theta_2 = 2 pi fra
 ``stiffness_table_points``) over ``cycles`` mesh cycles, N = cycles n samples, and repeat after
 ``cycles``, which divides M: the lcm of the tooth counts of the gears whose teeth differ (z1
 when only the driving gear has per-tooth content, z2 when only the driven one, M when both;
-accuracy grades give both gears per-tooth deviations), and 1 when all teeth are alike (then
-the stiffness and friction tables are those of one mesh period, today's
+an accuracy grade gives its gears, ``accuracy_gear``, per-tooth deviations), and 1 when all
+teeth are alike (then the stiffness and friction tables are those of one mesh period, today's
 :func:`stiffness.mesh_stiffness` and :func:`friction.friction_table`, and wear, the same on
 every tooth, is the only possible deviation). Read a table at phi_c by its index
 i = round-down(phi_c n) mod N. The object holds only what differs from tooth to tooth (the

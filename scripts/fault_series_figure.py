@@ -157,31 +157,51 @@ def na4_trend(grade: int, seed: int, fault: str = "crack", blocks: int = 3) -> n
     return np.array([b.indicators.na4 for b in found[:4 * blocks]]).reshape(4, blocks)
 
 
-def series(grade: int, fault: str) -> np.ndarray:
-    """(4, 3): :func:`signature` of the healthy gear, then of the fault at growing severity."""
-    return np.array([signature(grade)] + [signature(grade, tuple(changes.items()))
-                                          for _, changes in SEVERITY[fault]])
+MATE = (("accuracy_gear", "driven"),)
+"""The accuracy grade on the healthy driven gear alone (the faulty driving gear's teeth
+perfect)."""
+
+DRIVE = (("drive_stiffness_nm_per_rad", 2e4),)
+"""Both shafts held through couplings of 20 kN*m/rad (docs/model.md section 5)."""
+
+ROWS = ((0, (), "perfect teeth"), (5, MATE, "class 5 driven gear"),
+        (5, (), "class 5 teeth, both gears"))
+"""The figure's rows: (grade, setting, label)."""
+
+
+def series(grade: int, fault: str, setting: tuple = ()) -> np.ndarray:
+    """(4, 3): :func:`signature` of the healthy gear, then of the fault at growing severity;
+    ``setting``: (name, value) pairs of both, e.g. :data:`MATE` or :data:`DRIVE`.
+    """
+    return np.array([signature(grade, setting)]
+                    + [signature(grade, setting + tuple(changes.items()))
+                       for _, changes in SEVERITY[fault]])
 
 
 def draw_series(out: Path) -> None:
-    """Draw every series into ``out`` (PNG) and print them."""
-    fig = plots.new_figure((12.0, 6.4))
-    axes = fig.subplots(2, 3, sharex=True)
-    for row, (grade, label) in enumerate(((0, "perfect teeth"), (5, "ISO class 5 teeth"))):
-        for fault in SEVERITY:
-            found = series(grade, fault)
-            print(label, fault, np.round(found, 5).tolist())
+    """Draw every series into ``out`` (PNG) and print them: each row of :data:`ROWS` with
+    every fault of :data:`SEVERITY` and the eccentricity with the :data:`DRIVE` train.
+    """
+    fig = plots.new_figure((12.0, 9.0))
+    axes = fig.subplots(len(ROWS), 3, sharex=True)
+    lines = [(fault, fault, ()) for fault in SEVERITY] + [
+        ("eccentricity", "eccentricity, drive train", DRIVE)]
+    for row, (grade, setting, label) in enumerate(ROWS):
+        for fault, name, extra in lines:
+            found = series(grade, fault, setting + extra)
+            print(label, name, np.round(found, 5).tolist())
             for column, ax in enumerate(axes[row]):
-                ax.plot(range(4), found[:, column], "o-", label=fault)
+                ax.plot(range(4), found[:, column], "o-", label=name)
         for ax, name in zip(axes[row], ("FM4", "NA4", "GMF ± k f_driving, k ≤ 3 (m/s²)"),
                             strict=True):
             ax.set_ylabel(f"{name}\n{label}", fontsize="small")
             ax.grid(True, lw=0.3)
         axes[row, 2].set_yscale("log")
-    for ax in axes[1]:
+    for ax in axes[-1]:
         ax.set_xticks(range(4), ["healthy", "1", "2", "3"])
     fig.supxlabel("severity step: crack 0.5, 1, 2 mm; spall 25, 50, 75 % of the face (2 mm "
-                  "long); broken 10, 25, 50 % of the addendum; eccentricity 10, 20, 40 um",
+                  "long); broken 10, 25, 50 % of the addendum; eccentricity 10, 20, 40 um "
+                  "(free gears, and with a drive train of 20 kN*m/rad)",
                   fontsize="small")
     axes[0, 0].legend(fontsize="small")
     fig.suptitle("Driving tooth 5, 1500 rpm, 100 N*m: housing accelerometer on the "

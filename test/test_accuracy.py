@@ -101,6 +101,24 @@ def test_the_scope_is_checked_with_the_faults_before_a_run_starts():
         check_run(cfg)
 
 
+def test_the_scope_is_that_of_the_graded_gears_alone():
+    """accuracy_gear: a ring of 400 teeth of module 50 mm (20 m, beyond ISO 1328-1's scope)
+    left perfect, its 31-tooth planet graded: checked and built; graded too, refused naming
+    the grade (before, the check passed and the table build refused it, an outside review)."""
+    from gear_vibration_sim.faults import Faults
+    from gear_vibration_sim.mesh import RevolutionMesh
+
+    cfg = params.updated(params.defaults(), {"pair": "internal", "module_m": 0.05,
+                                             "teeth_ring": 400, "accuracy_grade": 5,
+                                             "accuracy_gear": "driving"})
+    pair = GearPair.from_config(cfg)
+    Faults.from_config(cfg).checked(pair)
+    assert RevolutionMesh.build(pair, cfg).cycles == pair.teeth_1
+    both = params.updated(cfg, {"accuracy_gear": "both"})
+    with pytest.raises(ParameterError, match="accuracy_grade"):
+        Faults.from_config(both).checked(pair)
+
+
 def test_grade_0_is_the_perfect_gear(pair):
     for gear, z in zip(draw_deviations(pair, 0, 123), (19, 31), strict=True):
         assert gear.pitch_m.shape == (z,) and not gear.pitch_m.any()

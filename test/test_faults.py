@@ -630,8 +630,8 @@ def test_missing_sizes_are_those_still_zero_that_the_field_needs(cfg, name, miss
 
 
 def test_an_accuracy_grade_on_one_gear_is_labelled_and_checked_on_that_gear():
-    """accuracy_gear: the label names the gear (both: as before); the ISO scope is checked
-    on the gears that have the grade."""
+    """accuracy_gear: the label names the gear (both: as before); a gear's quality is no
+    condition of it (test_accuracy checks the ISO scope on the graded gears)."""
     assert F.describe(F.Faults(accuracy_grade=5, accuracy_seed=2)) == "accuracy grade 5 seed 2"
     one = F.Faults(accuracy_grade=5, accuracy_seed=2, accuracy_gear="driven")
     assert F.describe(one) == "accuracy grade 5 seed 2 driven"

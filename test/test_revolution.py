@@ -175,13 +175,13 @@ def test_with_the_healthy_gears_class_5_teeth_crack_and_spall_raise_fm4_na4_and_
     (docs/faults.md, "Signatures") the spall's rise at every step in all 8, the crack's
     sidebands in all 8 and its FM4 in 6 (it saturates from 0.5 mm on, within 0.03 after it)."""
     script = _script()
-    mate = (("accuracy_gear", "driven"),)
-    found = np.array([script.signature(5, mate)]
-                     + [script.signature(5, mate + tuple(changes.items()))
-                        for _, changes in script.SEVERITY[fault]])
+    found = script.series(5, fault, script.MATE)
     for column in found.T:
         assert np.all(np.diff(column) > 0), found
     assert np.all(found[1:, :2] > 7.0) and np.all(found[0, :2] < 3.0), found
+    # the driven gear's content reaches the driving gear's signal: what the comb filter
+    # leaves of it makes the healthy residual smooth (FM4 2.41 against 2.86 on perfect teeth)
+    assert found[0, 0] < _series(0, fault)[0, 0] - 0.3, found
 
 
 def test_on_perfect_teeth_breakage_lifts_fm4_na4_and_grows_the_sidebands():
@@ -279,9 +279,7 @@ def test_with_a_drive_train_the_eccentricity_modulates_the_load_in_proportion():
     many times the free gears' (the contact shift's), and still no impulse: FM4 and NA4 below
     the shallowest crack's."""
     script = _script()
-    drive = (("drive_stiffness_nm_per_rad", 2e4),)
-    found = np.array([script.signature(0, drive + (("eccentricity_driving_m", e),))
-                      for e in (10e-6, 20e-6, 40e-6)])
+    found = script.series(0, "eccentricity", script.DRIVE)[1:]
     np.testing.assert_allclose(found[:, 2] / found[0, 2], [1, 2, 4], rtol=0.05)
     free = _series(0, "eccentricity")[1:]
     assert np.all(found[:, 2] > 8 * free[:, 2]), (found, free)
