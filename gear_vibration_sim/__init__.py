@@ -4,10 +4,22 @@ The physics core (``surface``, ``geometry``, ``stiffness``, ``friction``, ``mode
 ``integrate``, ``analysis``) imports no ROS; ``gear_vibration_sim.ros`` is the ROS 2 adapter.
 """
 
-from importlib.metadata import PackageNotFoundError, version
 
-try:
-    __version__ = version(__name__)
-    """The installed version (written once, in package.xml; setup.py reads it from there)."""
-except PackageNotFoundError:   # imported from a source tree that was never installed
-    __version__ = "unknown"
+
+def __getattr__(name: str) -> str:
+    """``__version__``: the installed version (written once, in package.xml; setup.py reads it
+    from there), ``"unknown"`` from a source tree that was never installed. Read on first use:
+    importlib.metadata takes ~40 ms to import, which every process that imports the package
+    paid, the dataset workers' fork server before its preload ignores SIGINT (the longer a
+    Ctrl-C there gives a traceback).
+    """
+    if name != "__version__":
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        found = version(__name__)
+    except PackageNotFoundError:
+        found = "unknown"
+    globals()["__version__"] = found
+    return found

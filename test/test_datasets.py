@@ -68,6 +68,23 @@ def _running_in_group(pgid: int) -> list[str]:
     return found
 
 
+def _fork_server_ignores_sigint(pgid: int) -> bool:
+    """Whether process group ``pgid`` has a multiprocessing fork server that ignores SIGINT
+    (its preload module has run: Linux /proc, SigIgn bit 2)."""
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        with contextlib.suppress(OSError, ValueError):
+            if int(stat.read_text().rsplit(")", 1)[1].split()[2]) != pgid:
+                continue
+            if b"forkserver" not in (stat.parent / "cmdline").read_bytes():
+                continue
+            status = (stat.parent / "status").read_text()
+            ignored = int(next(line.split()[1] for line in status.splitlines()
+                               if line.startswith("SigIgn:")), 16)
+            if ignored & (1 << (signal.SIGINT - 1)):
+                return True
+    return False
+
+
 def _leftovers(folder: Path) -> list[str]:
     """Temporary files (atomic_output's ``.NAME.*``) left in the dataset folder."""
     return sorted(p.name for p in folder.rglob(".*"))
@@ -648,7 +665,9 @@ def test_a_stopped_command_leaves_no_temporary_file_and_says_one_line(tmp_path, 
                                                                       when):
     """SIGTERM (timeout, a batch scheduler) to the command, or a terminal's Ctrl-C (SIGINT to
     the whole process group, the local cluster's workers too), while two long runs are being
-    written or while the cluster starts (its fork server is up, its workers being born): the
+    written or while the cluster starts (its fork server is up and ignores SIGINT, its workers
+    being born; a Ctrl-C before, in its interpreter's start, prints its traceback:
+    docs/datasets.md): the
     command closes the cluster, deletes the runs' temporary files and exits 128 + the signal
     (it left 600 MB of them for a resume to find, an outside review), with no traceback or
     warning from the workers (Ctrl-C gave a KeyboardInterrupt traceback from each, also from
@@ -676,10 +695,11 @@ def test_a_stopped_command_leaves_no_temporary_file_and_says_one_line(tmp_path, 
                 time.sleep(0.1)
             time.sleep(1.0)               # writing
         else:                             # the cluster starts once the runs are listed
-            while "dataset: " not in log.read_text():
+            while not ("dataset: " in log.read_text()
+                       and _fork_server_ignores_sigint(proc.pid)):
                 assert proc.poll() is None and time.monotonic() < deadline, log.read_text()
                 time.sleep(0.01)
-            time.sleep(0.5)               # its workers being born
+            time.sleep(0.1)               # its workers being born
         if group:
             os.killpg(proc.pid, signum)
         else:
