@@ -196,8 +196,8 @@ def _si_reference(cfg, first_row, times):
     (φ_P: pitch point; mirror image of the pair, teeth p/2 thick). A drive train (friction off)
     is its two couplings to ends turning at constant speed, k_t1/I1 = k_t2/I2 with the series
     stiffness k_d referred to the driving shaft, twisted to carry the torques about the mean
-    quasi-static deflection under them (W = F_m, x_s = b + F_m ⟨1/k⟩ − y1 + y2, each bearing
-    at rest).
+    quasi-static deflection under them (W = F_m/(1 − ḡ) with the friction torques' mean gain,
+    x_s = b + W ⟨1/k⟩ − y1 + y2, each bearing at rest).
     """
     pair = geometry.GearPair.from_config(cfg)
     mesh = stiffness.mesh_stiffness(pair, cfg)
@@ -217,10 +217,12 @@ def _si_reference(cfg, first_row, times):
     k_d = cfg["drive_stiffness_nm_per_rad"]
     kt1 = k_d / rb1 ** 2 * (rb1 ** 2 + i1 * rb2 ** 2 / i2)
     kt2 = kt1 * i2 / i1
-    w_s = t1 / rb1
+    # at rest the relative rotation's equation reads F_m − W + ḡ W = 0, ḡ the mean over the
+    # mesh cycle of the friction torques' gain m_c (r_b1 a_1/I1 − r_b2 a_2/I2) per newton
+    gain = m_c * (rb1 * table.torque_arm_driving_m / i1 - rb2 * table.torque_arm_driven_m / i2)
+    w_s = t1 / rb1 / (1 - np.mean(gain))
     y_s = [load / kb + np.copysign(gap, load) for load in (-fb - w_s, fb + w_s)]
     ref1 = (b + w_s * np.mean(1 / mesh.stiffness_n_per_m) - y_s[0] + y_s[1]) / rb1   # θ2 = 0
-    assert k_d == 0.0 or cfg["friction_coefficient"] == 0.0
 
     def periodic(values):
         return lambda phi: np.interp(phi % 1.0, ext, np.append(values, values[0]))
@@ -277,11 +279,16 @@ def _si_reference(cfg, first_row, times):
     {"load_torque_nm": 5.0, "transmission_error_m": 2e-5, "half_backlash_m": 5e-6,
      "speed_rpm": 6000.0, "friction_model": "constant", "friction_coefficient": 0.08,
      "internal_steps_per_sample": 128},
-    # a stiff drive train holding both shafts (preloaded bearings with clearance)
+    # a stiff drive train holding both shafts (preloaded bearings with clearance), with and
+    # without friction
     {"drive_stiffness_nm_per_rad": 1e5, "friction_model": "constant",
      "friction_coefficient": 0.0, "bearing_clearance_m": 2e-6, "bearing_static_load_n": 500.0,
      "transmission_error_m": 5e-6},
-], ids=["contact-friction-clearance", "contact-loss", "back-flank", "drive-train"])
+    {"drive_stiffness_nm_per_rad": 1e5, "friction_model": "constant",
+     "friction_coefficient": 0.08, "bearing_clearance_m": 2e-6, "bearing_static_load_n": 500.0,
+     "transmission_error_m": 5e-6},
+], ids=["contact-friction-clearance", "contact-loss", "back-flank", "drive-train",
+        "drive-train-friction"])
 def test_physical_entry_follows_newtons_laws_in_si(changes):
     cfg = params.updated(params.defaults(), {"stiffness_table_points": 256,
                                              "internal_steps_per_sample": 16, **changes})
