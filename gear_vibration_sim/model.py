@@ -807,18 +807,29 @@ def quasi_static_approach(tables: np.ndarray, w: float) -> tuple[np.ndarray, np.
     approach u = p − b at which the working flanks carry the force ``w`` > 0,
     Σ_j max(k̄_j u + s̄_j, 0) = w (:func:`elastic_force`: a pair with a deviation δ̄_j is
     compressed above u = −δ̄_j, so a pair set back further than the load presses stays
-    apart), and c = du/dw = 1/Σ k̄_j over the compressed pairs. The sum is piecewise linear and
-    increasing in u: with the pairs' thresholds sorted, the solution lies on the segment below
-    the first threshold where the sum already exceeds ``w``. Without slot columns (no
-    deviations) u = w/k̄.
+    apart), and c = du/dw = 1/Σ k̄_j over the compressed pairs. Where every pair in contact is
+    compressed, u = (w − S̄)/k̄, c = 1/k̄ (the kernels' test of :func:`elastic_force`:
+    u + δ̄_low ≥ 0; without slot columns S̄ = 0 everywhere). Elsewhere the sum is piecewise
+    linear and increasing in u: with the pairs' thresholds sorted, the solution lies on the
+    segment below the first threshold where the sum already exceeds ``w``.
     """
-    k_all = tables[:, K_ROW]
-    touching = k_all > 0.0
+    touching = np.flatnonzero(tables[:, K_ROW] > 0.0)
+    c = 1.0 / tables[touching, K_ROW]
+    u = (w - preload_column(tables)[touching]) * c
     if tables.shape[1] == SLOT_ROWS:
-        c = 1.0 / k_all[touching]
-        return w * c, c
-    k = tables[touching, SLOT_ROWS::2]
-    preload = tables[touching, SLOT_ROWS + 1::2]
+        return u, c
+    apart = np.flatnonzero(u + tables[touching, LOW_ROW] < 0.0)
+    if apart.size:
+        u[apart], c[apart] = _approach_pair_by_pair(tables[touching[apart]], w)
+    return u, c
+
+
+def _approach_pair_by_pair(tables: np.ndarray, w: float) -> tuple[np.ndarray, np.ndarray]:
+    """(u, c) of :func:`quasi_static_approach` at samples of ``tables`` (with slot columns)
+    where some pair in contact stays apart, solved on the pairs' sorted thresholds.
+    """
+    k = tables[:, SLOT_ROWS::2]
+    preload = tables[:, SLOT_ROWS + 1::2]
     with np.errstate(divide="ignore", invalid="ignore"):
         threshold = np.where(k > 0.0, -preload / k, np.inf)
     order = np.argsort(threshold, axis=1)
