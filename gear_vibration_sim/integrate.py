@@ -70,6 +70,7 @@ from gear_vibration_sim.model import (
     flank_phase,
     interpolate,
     phase_terms,
+    refresh_drive_reference,
     shaft_angle,
     table_position,
 )
@@ -189,6 +190,7 @@ def advance_kernel(x, p, tables, breaks, ib, output_tables, scale, h,
         if omega[row] != pk[I_OMEGA] or mean_force[row] != pk[I_MEAN_FORCE]:
             pk[I_OMEGA] = omega[row]
             pk[I_MEAN_FORCE] = mean_force[row]
+            refresh_drive_reference(pk)
             terms = phase_terms(s[PHASE], pk, tables)
         a1, a2, _, w, wc = accelerations(s, terms, pk, tables)
         _, v1, _, v2, dte, dte_v, phase = s

@@ -144,7 +144,8 @@ PARAMETERS = ("model", "sinusoidal", "damping_ratio", "stiffness_variation", "me
               "mass_ratio_2", "bearing_stiffness_1", "bearing_stiffness_2", "bearing_damping_1",
               "bearing_damping_2", "bearing_clearance", "bearing_load_1", "bearing_load_2",
               "back_flank_phase", "table_cycles", "hunting_cycles", "teeth_1", "teeth_2",
-              "drive_stiffness", "mean_friction_gain", "mean_compliance", "mean_offset")
+              "drive_stiffness", "mean_friction_gain", "mean_compliance", "mean_offset",
+              "drive_reference")
 """Layout of the kernel's parameter vector (all dimensionless), the one definition of it: the
 ``I_*`` indices below are looked up here by name. ``model``: 0 gear-bearing, 1 torsional;
 ``sinusoidal``: 1 uses k̄ = 1 − stiffness_variation·cos 2πφ, 0 the k table;
@@ -156,7 +157,8 @@ phase φ, which counts mesh cycles in [0, M); ``teeth_i`` z_i, for the shaft ang
 (1 for a system without gears); ``drive_stiffness`` κ̄ = κ/k_m of the drive train (module
 docstring; 0 without one); ``mean_friction_gain`` ḡ, ``mean_compliance`` ⟨1/k̄⟩ and
 ``mean_offset`` ⟨S̄/k̄⟩, means over the tables (:func:`with_table_means`) for the static state
-and the drive train's reference (:func:`static_state`, :func:`drive_reference`)."""
+and the drive train's reference (:func:`static_state`, :func:`drive_reference`);
+``drive_reference`` x_s at the vector's mean force (:func:`refresh_drive_reference`)."""
 N_PARAMETERS = len(PARAMETERS)
 GEAR_BEARING, TORSIONAL = 0.0, 1.0
 MODELS = {"gear-bearing": GEAR_BEARING, "torsional": TORSIONAL}
@@ -197,6 +199,7 @@ I_DRIVE = param_index("drive_stiffness")
 I_MEAN_GAIN = param_index("mean_friction_gain")
 I_MEAN_COMPLIANCE = param_index("mean_compliance")
 I_MEAN_OFFSET = param_index("mean_offset")
+I_DRIVE_REFERENCE = param_index("drive_reference")
 
 
 # --- kernels -------------------------------------------------------------------------------
@@ -388,6 +391,16 @@ def drive_reference(p):
 
 
 @inline_jit
+def refresh_drive_reference(p):
+    """Write :func:`drive_reference` (0 without a drive train) into ``p`` for its mean force.
+    Called where F̄_m is set (:func:`parameter_vector`, :func:`with_table_means`, a profile's
+    sample in ``integrate.advance_kernel``), so that the steps read x_s instead of deriving
+    it at every phase (5 % of a step).
+    """
+    p[I_DRIVE_REFERENCE] = drive_reference(p) if p[I_DRIVE] != 0.0 else 0.0
+
+
+@inline_jit
 def phase_terms(phase, p, tables):
     """(k̄, g, g̃, F, S̄, δ̄_low, δ̄_high, t): what depends on the phase alone.
 
@@ -408,7 +421,7 @@ def phase_terms(phase, p, tables):
     wave = math.cos(TWO_PI * mesh)
     forcing = p[I_MEAN_FORCE] + p[I_ERROR] * omega * omega * wave
     if p[I_DRIVE] != 0.0:
-        forcing += p[I_DRIVE] * (drive_reference(p) - p[I_ERROR] * wave)
+        forcing += p[I_DRIVE] * (p[I_DRIVE_REFERENCE] - p[I_ERROR] * wave)
     t = table_position(phase, p)
     i, j, frac = table_cell(tables.shape[0], t)
     if p[I_SINUSOIDAL] != 0.0:
@@ -857,29 +870,32 @@ def with_table_means(vector: np.ndarray, tables: np.ndarray) -> np.ndarray:
     law) C = ⟨1/k̄⟩, O = 0. For the analytic sinusoid k̄ = 1 − ε cos 2πφ,
     C = ⟨1/k̄⟩ = 1/√(1 − ε²), O = 0. Without a drive train C = 1, O = 0 (unread).
     Raises :class:`ParameterError` for a sinusoid with ε ≥ 1 and a drive train (no mean
-    compliance).
+    compliance). The vector's x_s follows (:func:`refresh_drive_reference`).
     """
     p = np.array(vector, dtype=float)
     p[I_MEAN_GAIN] = float(np.mean(tables[:, GAIN_ROW]))
     p[I_MEAN_COMPLIANCE], p[I_MEAN_OFFSET] = 1.0, 0.0
-    if p[I_DRIVE] == 0.0:
-        return p
+    if p[I_DRIVE] != 0.0:
+        p[I_MEAN_COMPLIANCE], p[I_MEAN_OFFSET] = _drive_means(p, tables)
+    refresh_drive_reference(p)
+    return p
+
+
+def _drive_means(p: np.ndarray, tables: np.ndarray) -> tuple[float, float]:
+    """(C, O) of :func:`with_table_means` with a drive train (``p`` holding ḡ)."""
     if p[I_SINUSOIDAL]:
         eps = p[I_EPSILON]
         if not eps < 1.0:
             raise ParameterError("stiffness_variation", eps, "below 1 with a drive train: "
                                  "the stiffness 1 − ε cos 2πφ must stay above 0")
-        p[I_MEAN_COMPLIANCE] = 1.0 / math.sqrt(1.0 - eps ** 2)
-        return p
+        return 1.0 / math.sqrt(1.0 - eps ** 2), 0.0
     w0 = float(static_load(p))
     if w0 > 0.0:
         u, c = quasi_static_approach(tables, w0)
-        p[I_MEAN_COMPLIANCE] = float(np.mean(c))
-        p[I_MEAN_OFFSET] = w0 * p[I_MEAN_COMPLIANCE] - float(np.mean(u))
-    else:
-        k = tables[:, K_ROW]
-        p[I_MEAN_COMPLIANCE] = float(np.mean(1.0 / k[k > 0.0]))
-    return p
+        compliance = float(np.mean(c))
+        return compliance, w0 * compliance - float(np.mean(u))
+    k = tables[:, K_ROW]
+    return float(np.mean(1.0 / k[k > 0.0])), 0.0
 
 
 def parameter_vector(model: str, *, damping_ratio: float, mean_force: float,
@@ -926,6 +942,7 @@ def parameter_vector(model: str, *, damping_ratio: float, mean_force: float,
     p[I_TEETH_1], p[I_TEETH_2] = teeth
     p[I_DRIVE] = drive_stiffness
     p[I_MEAN_COMPLIANCE] = 1.0
+    refresh_drive_reference(p)
     return p
 
 

@@ -619,3 +619,23 @@ def test_the_couplings_carry_the_set_torque_whatever_the_teeth(teeth):
     _, held = _first_order_n(params.updated(cfg, {"drive_stiffness_nm_per_rad": 1e6}),
                              revolutions=5)
     assert held == pytest.approx(free, rel=5e-3)
+
+
+def test_the_couplings_follow_a_load_profile():
+    """A load step 100 -> 200 N*m (load_profile steps) with a stiff drive train: each step's
+    mean mesh force equals the free gears' within 0.5 % (the couplings' twist follows F_m per
+    sample, model.refresh_drive_reference in the stepper; held at the 100 N*m twist, the
+    step's mean mesh force was 3.8 kN instead of 7.0)."""
+    cfg = params.updated(params.defaults(), {"friction_model": "constant",
+                                             "friction_coefficient": 0.0,
+                                             "load_profile": "steps",
+                                             "load_profile_steps": "0.4:200"})
+    per_rev = round(cfg["sample_rate_hz"] * 60 / cfg["speed_rpm"])
+    means = []
+    for k_d in (0.0, 1e6):
+        w = Stepper(params.updated(cfg, {"drive_stiffness_nm_per_rad": k_d}),
+                    sensor=False).advance(20 * per_rev)[:, CHANNELS.index("mesh_force_n")]
+        means.append([w[3 * per_rev:10 * per_rev].mean(), w[13 * per_rev:].mean()])
+    free, held = np.array(means)
+    assert free[1] == pytest.approx(2 * free[0], rel=0.01)
+    np.testing.assert_allclose(held, free, rtol=5e-3)
