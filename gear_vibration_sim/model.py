@@ -68,14 +68,15 @@ sliding over the other, so the torques per newton of normal force are the workin
 φ̃ (``friction`` module: M_1 = −η μ F R1, M_2 = +η μ F R2), applied with the normal force |W_c|.
 Both flanks thus dissipate: −(M_1 ω1 + M_2 ω2) = μ |W_c| |v_s| ≥ 0 (with W instead of W_c the
 reversed W made friction feed power into the gears). φ_m is ``geometry.GearPair.back_flank_phase``
-(from the tooth thickness; parameter ``back_flank_phase``); :func:`on_flank` is the one place
-that chooses between the flanks. Approximations: the back-flank *stiffness* is taken as the
-working one at the same phase, k̄(φ) (the Kahraman–Singh convention; the mirror argument would
-give k̄(φ̃)), φ_m ignores the backlash's thinning of the teeth (a shift of order b/p_b of a
-period), and the integrators do not split steps at the mirrored table corners (rare: back
-contact is brief). The friction tables are those of ``friction.friction_table``: μ at the
-nominal load W_0 = T1/r_b1 (so the term stays linear in W_c; μ ∝ W^0.2 of the ISO formula is not
-followed under dynamic overloads) and forward running (ω1 > 0). Where the teeth meet or part
+(from the tooth thickness; parameter ``back_flank_phase``); :func:`working_flanks` is the one
+place that chooses between the flanks (:func:`on_flank`, :func:`flank_gain`). Approximations:
+the back-flank *stiffness* is taken as the working one at the same phase, k̄(φ) (the
+Kahraman–Singh convention; the mirror argument would give k̄(φ̃)), φ_m ignores the backlash's
+thinning of the teeth (a shift of order b/p_b of a period), and the integrators do not split
+steps at the mirrored table corners (rare: back contact is brief). The friction tables are
+those of ``friction.friction_table``: μ at the nominal load W_0 = T1/r_b1 (so the term stays
+linear in W_c; μ ∝ W^0.2 of the ISO formula is not followed under dynamic overloads) and
+forward running (ω1 > 0). Where the teeth meet or part
 with p′ ≠ 0 the friction term jumps by g·2ζ|p′| (the Kelvin–Voigt contact force starts at
 c_h ṗ, W itself is continuous).
 
@@ -316,11 +317,18 @@ def mirrored_phase(phase, p):
 
 
 @inline_jit
-def on_flank(wc, working, back):
-    """``working`` while the working flanks touch (W̄_c ≥ 0), ``back`` on the back flanks
-    (W̄_c < 0): the one place of the flank choice, for friction gains and table phases alike.
+def working_flanks(wc):
+    """Whether contact force ``wc`` is the working flanks' (W̄_c ≥ 0, or no contact) rather
+    than the back flanks' (W̄_c < 0): the one place of the flank choice, for friction gains
+    and table phases alike.
     """
-    return working if wc >= 0.0 else back
+    return wc >= 0.0
+
+
+@inline_jit
+def on_flank(wc, working, back):
+    """``working`` on the working flanks, ``back`` on the back ones (:func:`working_flanks`)."""
+    return working if working_flanks(wc) else back
 
 
 @inline_jit
@@ -402,14 +410,17 @@ def refresh_drive_reference(p):
 
 @inline_jit
 def phase_terms(phase, p, tables):
-    """(k̄, g, g̃, F, S̄, δ̄_low, δ̄_high, t): what depends on the phase alone.
+    """(k̄, g, t̃, F, S̄, δ̄_low, δ̄_high, t): what depends on the phase alone.
 
     F = F̄_m + ē Ω² cos 2πφ + κ̄ (x_s − ē cos 2πφ), the p equation's forcing with the drive
     train's parts that do not depend on the state (module docstring; κ̄ = 0 without one).
 
     k̄(φ) the analytic sinusoid or the interpolated table; g = g(φ) the working-flank friction
-    gain, g̃ = g(:func:`mirrored_phase`) the back-flank one (module docstring); S̄ the preload
-    Σ_j k̄_j δ̄_j, δ̄_low, δ̄_high the bounds of the pairs' deviations in the table cell
+    gain, t̃ the table position of :func:`mirrored_phase`, where the back flanks' gain
+    g̃ is read (:func:`back_gain`: only while they touch, which is rare; read at every phase,
+    that second stream through the tables cost 3 % of a step on the mesh-period tables and
+    12 % on the revolution tables, docs/faults.md "Speed of the dynamics with faults"); S̄ the
+    preload Σ_j k̄_j δ̄_j, δ̄_low, δ̄_high the bounds of the pairs' deviations in the table cell
     (:data:`K_ROW` ...), t the :func:`table_position` (the per-pair rows are read only where
     pairs separate, :func:`elastic_force`). The error forcing and the sinusoid run on the mesh
     phase frac(φ). RK4 needs these at three phases per step (start, middle twice, end = next
@@ -430,8 +441,25 @@ def phase_terms(phase, p, tables):
         k = tables[i, K_ROW] + frac * (tables[j, K_ROW] - tables[i, K_ROW])
     g = tables[i, GAIN_ROW] + frac * (tables[j, GAIN_ROW] - tables[i, GAIN_ROW])
     preload = slot_preload(tables, i, j, frac)[0]
-    g_back = interpolate(tables, GAIN_ROW, table_position(mirrored_phase(phase, p), p))
-    return (k, g, g_back, forcing, preload, tables[i, LOW_ROW], tables[i, HIGH_ROW], t)
+    back = table_position(mirrored_phase(phase, p), p)
+    return (k, g, back, forcing, preload, tables[i, LOW_ROW], tables[i, HIGH_ROW], t)
+
+
+@inline_jit
+def back_gain(terms, tables):
+    """g̃, the back flanks' friction gain at the phase of the :func:`phase_terms` ``terms``:
+    the gain column read at their mirrored position t̃ (the one place it is read).
+    """
+    return interpolate(tables, GAIN_ROW, terms[2])
+
+
+@inline_jit
+def flank_gain(wc, terms, tables):
+    """The friction gain of the flanks touching with contact force ``wc``
+    (:func:`working_flanks`): the ``terms``' g on the working flanks, :func:`back_gain` on the
+    back ones.
+    """
+    return terms[1] if working_flanks(wc) else back_gain(terms, tables)
 
 
 @inline_jit
@@ -504,8 +532,8 @@ def accelerations_at(y1, v1, y2, v2, dte, dte_v, terms, p, tables):
     elastic, _, working = elastic_force(dte, terms, p, tables)
     w = elastic + 2.0 * p[I_ZETA] * dte_v
     wc = contact_force(working, dte, w, b)
-    forcing, g, g_back = terms[3], terms[1], terms[2]
-    drive = forcing - w + on_flank(wc, g, g_back) * abs(wc)
+    forcing = terms[3]
+    drive = forcing - w + flank_gain(wc, terms, tables) * abs(wc)
     if p[I_MODEL] == TORSIONAL:
         return 0.0, 0.0, drive - p[I_DRIVE] * dte, w, wc
     c = p[I_CLEARANCE]
@@ -552,7 +580,7 @@ def linear_terms(y1, y2, dte, dte_v, terms, p, tables):
     elastic, w_p, working = elastic_force(dte, terms, p, tables)
     w_v = 2.0 * p[I_ZETA]
     wc = contact_force(working, dte, elastic + w_v * dte_v, b)
-    f_w = 0.0 if wc == 0.0 else on_flank(wc, terms[1], -terms[2])
+    f_w = 0.0 if wc == 0.0 else on_flank(wc, 1.0, -1.0) * flank_gain(wc, terms, tables)
     c = p[I_CLEARANCE]
     s1 = 1.0 if (y1 > c or y1 < -c) else 0.0
     s2 = 1.0 if (y2 > c or y2 < -c) else 0.0

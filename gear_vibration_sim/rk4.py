@@ -86,6 +86,7 @@ from gear_vibration_sim.model import (
     P,
     System,
     accelerations_at,
+    back_gain,
     dead_zone,
     linear_terms,
     phase_rate,
@@ -384,7 +385,7 @@ def step(x, terms, ib, n_steps, h, p, tables, breaks, tangents, forces=None):
             if h1 > 0.0 or last:
                 new, et, stages, mt = rk4(x, (a1, a2, aq), terms, end, h1, p, tables)
                 if (retry == 0.0 and backlash > 0.0 and terms[1] == 0.0
-                        and terms[2] == 0.0):
+                        and back_gain(terms, tables) == 0.0):
                     # the teeth meeting or parting within the sub-step, where no friction
                     # makes the field jump: a corner in p, stepped to (as the break phases
                     # are), then the rest
