@@ -417,10 +417,11 @@ def phase_terms(phase, p, tables):
 
     k̄(φ) the analytic sinusoid or the interpolated table; g = g(φ) the working-flank friction
     gain, t̃ the table position of :func:`mirrored_phase`, where the back flanks' gain
-    g̃ is read (:func:`back_gain`: only while they touch, which is rare; read at every phase,
-    that second stream through the tables cost 3 % of a step on the mesh-period tables and
-    12 % on the revolution tables, docs/faults.md "Speed of the dynamics with faults"); S̄ the
-    preload Σ_j k̄_j δ̄_j, δ̄_low, δ̄_high the bounds of the pairs' deviations in the table cell
+    g̃ is read (:func:`back_gain`: only while they touch, which is rare, and by ``rk4.step``'s
+    test for a friction-free phase where g = 0; read at every phase, that second stream
+    through the tables cost 3 % of a step on the mesh-period tables and 12 % on the revolution
+    tables, docs/faults.md "Speed of the dynamics with faults"); S̄ the preload Σ_j k̄_j δ̄_j,
+    δ̄_low, δ̄_high the bounds of the pairs' deviations in the table cell
     (:data:`K_ROW` ...), t the :func:`table_position` (the per-pair rows are read only where
     pairs separate, :func:`elastic_force`). The error forcing and the sinusoid run on the mesh
     phase frac(φ). RK4 needs these at three phases per step (start, middle twice, end = next
@@ -525,7 +526,7 @@ def accelerations_at(y1, v1, y2, v2, dte, dte_v, terms, p, tables):
     ``terms`` at its phase.
 
     The equations of the module docstring, friction F_fric = g |W̄_c| on the working flanks and
-    g̃ |W̄_c| on the back ones (:func:`on_flank`), the drive train's −κ̄ (p − y1 + y2) (its
+    g̃ |W̄_c| on the back ones (:func:`flank_gain`), the drive train's −κ̄ (p − y1 + y2) (its
     other parts are in ``terms``' forcing; the torsional model has no y: −κ̄ p).
     """
     b = p[I_BACKLASH]
@@ -580,7 +581,7 @@ def linear_terms(y1, y2, dte, dte_v, terms, p, tables):
     elastic, w_p, working = elastic_force(dte, terms, p, tables)
     w_v = 2.0 * p[I_ZETA]
     wc = contact_force(working, dte, elastic + w_v * dte_v, b)
-    f_w = 0.0 if wc == 0.0 else on_flank(wc, 1.0, -1.0) * flank_gain(wc, terms, tables)
+    f_w = 0.0 if wc == 0.0 else (terms[1] if working_flanks(wc) else -back_gain(terms, tables))
     c = p[I_CLEARANCE]
     s1 = 1.0 if (y1 > c or y1 < -c) else 0.0
     s2 = 1.0 if (y2 > c or y2 < -c) else 0.0
@@ -634,7 +635,7 @@ def jacobian(x, p, tables, jac):
         dk = interpolate_slope(tables, K_ROW, phase, p)
     w_phi = elastic_phase_slope(x[P], terms, p, tables, dk)
     dg = interpolate_slope(tables, GAIN_ROW, flank_phase(phase, wc, p), p)
-    if wc < 0.0:
+    if not working_flanks(wc):
         dg = -dg                                  # d(2⌊φ⌋ + φ_m − φ)/dφ = −1
     omega = p[I_OMEGA]
     kappa = p[I_DRIVE]
