@@ -95,8 +95,9 @@ def test_tvms_revolution_writes_the_faulty_stiffness_over_one_turn(tmp_path):
                                              "fractal_dimension": 0,
                                              "stiffness_table_points": 128})
     pair = GearPair.from_config(cfg)
-    assert header == ["driving_angle_rad", "stiffness_n_per_m"]
-    assert data.shape == (pair.teeth_1 * 128, 2)
+    assert header == ["driving_angle_rad", "stiffness_n_per_m", "deviation_m"]
+    assert data.shape == (pair.teeth_1 * 128, 3)
+    assert not np.any(data[:, 2])                  # a crack moves no flank
     np.testing.assert_allclose(data[:, 0], 2 * np.pi * np.arange(data.shape[0]) / data.shape[0],
                                rtol=1e-9)
     healthy = mesh_stiffness(pair, cfg).stiffness_n_per_m
@@ -108,12 +109,47 @@ def test_tvms_revolution_writes_the_faulty_stiffness_over_one_turn(tmp_path):
     assert main(["tvms", "--revolution", "driven", "--points", "128", *sets,
                  "--out", str(out)]) == 0
     header, data = read_csv(out)
-    assert header == ["driven_angle_rad", "stiffness_n_per_m"]
-    assert data.shape == (pair.teeth_2 * 128, 2)
+    assert header == ["driven_angle_rad", "stiffness_n_per_m", "deviation_m"]
+    assert data.shape == (pair.teeth_2 * 128, 3)
     cycles = data[:, 1].reshape(pair.teeth_2, 128)
     differs = [c for c in range(pair.teeth_2)
                if not np.allclose(cycles[c], healthy, rtol=1e-9)]
     assert differs == [3, 4, 22, 23]
+
+
+def test_tvms_revolution_writes_the_deviation_of_a_worn_gear(tmp_path, capsys):
+    """Wear moves the flanks and leaves the stiffness alone (docs/faults.md, "Wear"): the
+    stiffness column is the healthy pair's, and ``deviation_m`` is the worn flank's -h, the same
+    on every tooth, ≤ 0, and 0 at the pitch point (no sliding there: Archard's depth goes with
+    the specific sliding), where one pair carries the load alone (Table 1: contact ratio 1.6).
+    A fault on the driving gear alone repeats with its revolution: no note."""
+    out = tmp_path / "k.csv"
+    assert main(["tvms", "--revolution", "driving", "--points", "128", "--set",
+                 "wear_depth_driving_m=1e-5", "--out", str(out)]) == 0
+    assert "note" not in capsys.readouterr().err
+    _, data = read_csv(out)
+    cfg = params.updated(params.defaults(), {"stiffness_table_points": 128})
+    pair = GearPair.from_config(cfg)
+    healthy = mesh_stiffness(pair, cfg).stiffness_n_per_m
+    np.testing.assert_allclose(data[:, 1], np.tile(healthy, pair.teeth_1), rtol=1e-9)
+    cycles = data[:, 2].reshape(pair.teeth_1, 128)          # CSV: 10 significant digits
+    np.testing.assert_allclose(cycles, np.tile(cycles[0], (pair.teeth_1, 1)), rtol=1e-9,
+                               atol=1e-18)
+    assert np.all(cycles <= 0) and -1e-5 <= cycles.min() < -2e-6
+    pitch = -pair.s_start_m / pair.base_pitch_m * 128       # the pitch point's sample
+    assert abs(cycles[0, round(pitch)]) < 0.02 * abs(cycles.min())
+
+
+def test_tvms_revolution_notes_a_fault_of_the_other_gear(tmp_path, capsys):
+    """A cracked driven tooth meets the driving teeth alike only every z2 = 31 driving
+    revolutions (hunting period 589 mesh cycles): the one revolution written is the first,
+    and stderr says so."""
+    out = tmp_path / "k.csv"
+    assert main(["tvms", "--revolution", "driving", "--points", "64", "--set",
+                 "crack_gear=driven", "--set", "crack_depth_m=0.001", "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "note" in err and "every 31 revolutions" in err and "589 mesh cycles" in err
+    assert out.exists()
 
 
 def test_tvms_revolution_plot_is_a_png(tmp_path):

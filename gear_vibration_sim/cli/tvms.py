@@ -7,12 +7,14 @@ over one revolution of a gear with the tooth faults of ``--set``/``--params``
 from __future__ import annotations
 
 import argparse
+import math
+import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from gear_vibration_sim import params
+from gear_vibration_sim import faults, mesh, params
 from gear_vibration_sim.cli.common import (
     add_param_options,
     atomic_output,
@@ -28,7 +30,8 @@ from gear_vibration_sim.stiffness import mesh_stiffness
 NAME = "tvms"
 HELP = ("time-varying mesh stiffness as CSV: over one mesh period (mesh_phase,"
         "stiffness_n_per_m; mesh_phase in [0, 1)), or with --revolution over one revolution of "
-        "a gear with the tooth faults (driving_angle_rad or driven_angle_rad,stiffness_n_per_m)")
+        "a gear with the tooth faults (driving_angle_rad or driven_angle_rad,"
+        "stiffness_n_per_m,deviation_m)")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -42,7 +45,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--revolution", choices=GEARS,
                         help="the stiffness over one revolution of this gear (shaft angle in "
                              "[0, 2 pi), tooth 0 of both gears entering contact at 0), with "
-                             "the fault parameters of --set/--params (docs/faults.md)")
+                             "the fault parameters of --set/--params, and the deviation of "
+                             "the pairs in contact (wear, eccentricity, accuracy grade; "
+                             "docs/faults.md)")
     parser.add_argument("--out", metavar="F.csv", required=True, help="output CSV file")
     parser.add_argument("--plot", metavar="F.png", type=Path,
                         help="also plot the table: the mesh period with the smooth tooth "
@@ -56,25 +61,46 @@ def run(args: argparse.Namespace) -> int:
     cfg = config_from_args(args, pair=args.pair, fractal_dimension=args.fractal_dimension,
                            stiffness_table_points=args.points)
     pair = GearPair.from_config(cfg)
+    deviation = None
     if args.revolution is None:
         _refuse_faults(cfg)
         table = mesh_stiffness(pair, cfg)
         smooth = mesh_stiffness(pair, params.updated(cfg, {"fractal_dimension": 0}))
         x, k, reference = table.phase, table.stiffness_n_per_m, smooth.stiffness_n_per_m
-        column, xlabel = "mesh_phase", "mesh phase (cycles)"
+        columns, xlabel = ["mesh_phase", "stiffness_n_per_m"], "mesh phase (cycles)"
         labels = (f"D = {cfg['fractal_dimension']:g}", "smooth (D = 0)", "k - k_smooth")
     else:
-        x, k, reference = revolution_stiffness(pair, cfg, args.revolution)[:3]
-        column, xlabel = f"{args.revolution}_angle_rad", f"{args.revolution} shaft angle (rad)"
+        x, k, reference, deviation = revolution_stiffness(pair, cfg, args.revolution)
+        columns = [f"{args.revolution}_angle_rad", "stiffness_n_per_m", "deviation_m"]
+        xlabel = f"{args.revolution} shaft angle (rad)"
         labels = ("with the faults", "healthy", "k - k_healthy")
+        _note_other_gear(pair, cfg, args.revolution)
+    data = [x, k] if deviation is None else [x, k, deviation]
     with atomic_output(args.out) as tmp:
-        np.savetxt(tmp, np.column_stack([x, k]), delimiter=",",
-                   header=f"{column},stiffness_n_per_m", comments="", fmt="%.10g")
+        np.savetxt(tmp, np.column_stack(data), delimiter=",", header=",".join(columns),
+                   comments="", fmt="%.10g")
         if args.plot is not None:
             with atomic_output(args.plot) as png:
+                moved = deviation if deviation is not None and np.any(deviation) else None
                 _plot(x, k, reference, labels, xlabel, f"{cfg['pair']} pair, potential energy "
-                      "method", png)
+                      "method", png, moved)
     return 0
+
+
+def _note_other_gear(pair: GearPair, cfg: dict[str, Any], gear: str) -> None:
+    """Say on stderr when the other gear's per-tooth content (its faults or accuracy grade:
+    the tables repeat after ``mesh.table_cycles`` mesh cycles) meshes differently from one
+    revolution of ``gear`` to the next: the table shows the first revolution from revolution
+    phase 0 only.
+    """
+    teeth = pair.teeth_1 if gear == "driving" else pair.teeth_2
+    revolutions = math.lcm(mesh.table_cycles(pair, faults.Faults.from_config(cfg)),
+                           teeth) // teeth
+    if revolutions > 1:
+        print(f"gear-vibration-sim tvms: note: the other gear has per-tooth content (its faults "
+              f"or accuracy_grade) that meets the {gear} gear's teeth alike every {revolutions} "
+              f"revolutions of it; this table is the first of them (revolution phase 0, "
+              f"{mesh.hunting_cycles(pair)} mesh cycles in all)", file=sys.stderr)
 
 
 def revolution_stiffness(pair: GearPair, cfg: dict[str, Any], gear: str
@@ -110,16 +136,21 @@ def _refuse_faults(cfg: dict[str, Any]) -> None:
 
 
 def _plot(x: np.ndarray, k: np.ndarray, reference: np.ndarray, labels: tuple[str, str, str],
-          xlabel: str, title: str, path: Path) -> None:
+          xlabel: str, title: str, path: Path, deviation: np.ndarray | None = None) -> None:
     """Two panels: the stiffness with its reference (``labels`` 0 and 1), and their difference
-    (label 2; for the fractal surface the paper's zoomed Figs. 7b, 8b).
+    (label 2; for the fractal surface the paper's zoomed Figs. 7b, 8b); a third with the
+    ``deviation`` (m) where one is given (the faults move a flank).
     """
     from gear_vibration_sim import plots  # matplotlib (Agg) only when a plot is asked for
 
-    fig = plots.new_figure((6.0, 6.0))
-    top, bottom = fig.subplots(2, 1, sharex=True)
-    plots.draw_curves(top, x, {labels[0]: k, labels[1]: reference}, xlabel="",
+    panels = 2 if deviation is None else 3
+    fig = plots.new_figure((6.0, 3.0 * panels))
+    axes = fig.subplots(panels, 1, sharex=True)
+    plots.draw_curves(axes[0], x, {labels[0]: k, labels[1]: reference}, xlabel="",
                       ylabel="mesh stiffness (N/m)", title=title)
-    plots.draw_curves(bottom, x, {labels[2]: k - reference}, xlabel=xlabel,
-                      ylabel=f"{labels[2]} (N/m)")
+    plots.draw_curves(axes[1], x, {labels[2]: k - reference},
+                      xlabel=xlabel if deviation is None else "", ylabel=f"{labels[2]} (N/m)")
+    if deviation is not None:
+        plots.draw_curves(axes[2], x, {"S/k of the pairs in contact": deviation}, xlabel=xlabel,
+                          ylabel="deviation (m)")
     plots.save(fig, path)
