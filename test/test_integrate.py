@@ -424,6 +424,20 @@ def test_cli_simulate_writes_every_channel_and_refuses_bad_values(tmp_path):
                      str(npz)]) == 0
     with np.load(npz) as f:
         assert f["data"].shape == (256, len(CHANNELS)) and list(f["channels"]) == list(CHANNELS)
+    # the wrapped phase and angles stay in [0, period) as written: exactly (a phase just
+    # below 1 at the mesh cycles' ends, 0.04 s = 19 cycles at 1500 rpm, read back as 1)
+    longer = tmp_path / "longer.csv"
+    for path in (longer, npz):
+        assert cli.main(["simulate", "--duration", "0.05", "--out", str(path)]) == 0
+    written = np.loadtxt(longer, delimiter=",", skiprows=1)
+    with np.load(npz) as f:
+        exact = f["data"]
+    for name, period in (("mesh_phase", 1.0), ("driving_angle_rad", 2 * np.pi),
+                         ("driven_angle_rad", 2 * np.pi)):
+        column = CHANNELS.index(name)
+        np.testing.assert_array_equal(written[:, column], exact[:, column])
+        assert np.all((written[:, column] >= 0) & (written[:, column] < period))
+    assert np.any(exact[:, CHANNELS.index("mesh_phase")] > 1 - 1e-10)   # the case is there
     for bad in (["--set", "speed_rpm=-1"], ["--set", "half_backlash_m=nan"],
                 ["--duration", "0"]):
         target = tmp_path / "bad.csv"

@@ -44,10 +44,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="output file; the suffix selects the format")
 
 
-CSV_FORMATS = ["%.17g" if name == "time_s" else "%.10g" for name in CHANNELS]
-"""Per column: ``time_s`` exactly (17 digits: k/fs as the stepper has it, which the
-tachometer's pulse timing on its constant-speed line needs, ``monitoring.angle``), every other
-channel to 10 significant digits."""
+EXACT_CHANNELS = ("time_s", "mesh_phase", "driving_angle_rad", "driven_angle_rad")
+"""The channels written exactly (17 digits): ``time_s``, k/fs as the stepper has it, which the
+tachometer's pulse timing on its constant-speed line needs (``monitoring.angle``), and the
+wrapped phase and angles, which to 10 digits could reach their period (``mesh_phase``
+0.9999999999999964 was written as 1, outside [0, 1))."""
+
+CSV_FORMATS = ["%.17g" if name in EXACT_CHANNELS else "%.10g" for name in CHANNELS]
+"""Per column: :data:`EXACT_CHANNELS` exactly, every other channel to 10 significant
+digits."""
 
 
 def run(args: argparse.Namespace) -> int:
