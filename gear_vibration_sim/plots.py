@@ -246,13 +246,33 @@ def response_panel_figures(curves: ResponseCurves, *, title: str = "") -> dict[s
 
 # --- condition monitoring (gear-vibration-sim monitor) ---------------------------------------
 
+TREND_SPAN = 0.01
+"""Least half-height of an indicator's trend axes (:func:`monitoring_figure`), as a share of
+its level: a kurtosis of 2.0644 changing by 1.5e-5 filled its panel as a V under an offset
+label "1e-5+2.0644", which read as a trend (an outside review)."""
+
+
+def _trend_limits(values: np.ndarray) -> tuple[float, float] | None:
+    """The y limits of a trend panel: the finite values' range with 10 % margins, widened about its
+    middle to at least ±:data:`TREND_SPAN` of it (None: no finite value, or all 0).
+    """
+    finite = values[np.isfinite(values)]
+    if finite.size == 0:
+        return None
+    lo, hi = float(finite.min()), float(finite.max())
+    middle = 0.5 * (lo + hi)
+    half = max(0.6 * (hi - lo), TREND_SPAN * abs(middle))
+    return (middle - half, middle + half) if half > 0 else None
+
+
 def monitoring_figure(start_s: np.ndarray, end_s: np.ndarray,
                       indicators: Mapping[str, np.ndarray], tooth: np.ndarray, tsa: np.ndarray,
                       residual: np.ndarray, *, unit: str, title: str = "") -> Figure:
     """Condition indicators against block start time (one small panel each, three per row),
     their lines broken where a block does not start at the end of the one before (a stretch
     with no block: a speed or load step, a stop), and below them the last block's TSA and
-    residual signal over one revolution.
+    residual signal over one revolution. The trend axes show the values as they are (no offset)
+    over at least ±:data:`TREND_SPAN` of their level.
 
     ``end_s``: each block's end (s); ``tooth``: the abscissa of the TSA in teeth (angle ×
     teeth / 2π: tooth k meshes at k); ``unit``: the signal's channel name, for the TSA axes.
@@ -264,8 +284,13 @@ def monitoring_figure(start_s: np.ndarray, end_s: np.ndarray,
     grid = fig.add_gridspec(rows + 2, 3)
     for i, (name, values) in enumerate(indicators.items()):
         ax = fig.add_subplot(grid[i // 3, i % 3])
-        ax.plot(np.insert(start_s, gaps, np.nan),
-                np.insert(np.asarray(values, dtype=float), gaps, np.nan), ".-", lw=0.8, ms=3)
+        series = np.asarray(values, dtype=float)
+        ax.plot(np.insert(start_s, gaps, np.nan), np.insert(series, gaps, np.nan), ".-",
+                lw=0.8, ms=3)
+        ax.ticklabel_format(axis="y", useOffset=False)
+        limits = _trend_limits(series)
+        if limits is not None:
+            ax.set_ylim(*limits)
         ax.set_title(name, fontsize="medium")
         ax.grid(True, lw=0.3)
         if i // 3 == rows - 1:

@@ -199,3 +199,23 @@ def test_the_monitoring_figure_breaks_its_lines_where_no_block_is():
     x, y = (np.asarray(a, dtype=float) for a in line.get_data())
     np.testing.assert_array_equal(np.isnan(x), [False, False, True, False, False])
     np.testing.assert_array_equal(y[~np.isnan(y)], [3.0, 3.1, 2.9, 3.0])
+
+
+def test_a_flat_indicator_draws_flat():
+    """A kurtosis of 2.0644 moving by 1.5e-5 (an outside review's plot): its axes span at least
+    ±1 % of the level with no offset label, so the line sits flat in the middle; a varying one
+    keeps its own range (NaN blocks ignored)."""
+    start = np.arange(4) * 0.4
+    flat = 2.0644 + np.array([0.0, 1.5e-5, -0.5e-5, 1e-5])
+    fm4 = np.array([3.0, np.nan, 5.0, 7.0])
+    tooth = np.arange(64) / 64 * 19
+    fig = plots.monitoring_figure(start, start + 0.4, {"kurtosis": flat, "fm4": fm4}, tooth,
+                                  np.sin(tooth), np.cos(tooth), unit="m/s²")
+    fig.canvas.draw()
+    kurtosis, growing = fig.axes[0], fig.axes[1]
+    lo, hi = kurtosis.get_ylim()
+    assert hi - lo >= 0.02 * 2.0644 and lo < flat.min() and hi > flat.max()
+    assert abs((lo + hi) / 2 - flat.mean()) < 1e-5                 # the line in the middle
+    assert kurtosis.yaxis.get_major_formatter().get_offset() == ""
+    lo, hi = growing.get_ylim()
+    assert lo < 3.0 and hi > 7.0 and hi - lo < 6.0
