@@ -196,6 +196,23 @@ def test_blocks_short_of_the_mates_content_period_are_noted(tmp_path, capsys, fa
         capsys.readouterr().err)
 
 
+def test_a_run_too_short_for_the_tachometer_says_where_its_angle_is_known(tmp_path, capsys):
+    """0.15 s at 1500 rpm: 3.75 revolutions, pulses at 0, 0.04, 0.08, 0.12 s; the start-up
+    ends at 0.059 s. The tachometer's angle ends at its last pulse, so no whole revolution
+    follows the start-up: the error says where the angle is known and names --true-angle
+    (an outside review: it named only the start-up and the margin), with which 0.08-0.12 s
+    is one block."""
+    run, out = tmp_path / "short.npz", tmp_path / "out.csv"
+    assert main(["simulate", "--duration", "0.15", "--out", str(run)]) == 0
+    argv = ["monitor", str(run), "--gear", "driving", "--revolutions", "1", "--out", str(out)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "tacho_driving gives the angle from 3.906e-05 s to 0.12 s" in err
+    assert "--true-angle" in err and not out.exists()
+    assert main([*argv, "--true-angle"]) == 0
+    np.testing.assert_allclose(table(out)["start_s"], [0.08], atol=1e-4)
+
+
 def test_teeth_come_from_the_files_configuration_or_set(tmp_path):
     # no noise, no fault: FM0 = peak-to-peak of cos Zφ + 0.4 cos 2Zφ over (1 + 0.4)
     channels, rows = synthetic(teeth=23, fault=0.0, noise=0.0)

@@ -432,6 +432,21 @@ def block_length(configs: Sequence[dict[str, Any]], pair: GearPair, gear: str,
     return n
 
 
+def _known_span(time_s: np.ndarray, angle: np.ndarray, source: str) -> str:
+    """Where the run's angle from ``source`` is known (finite), for a message: a tachometer
+    gives it from its first pulse to its last only, which can be what leaves no whole
+    revolution in a short run (an outside review), with the way round it.
+    """
+    known = time_s[np.isfinite(angle)]
+    if known.size == 0:
+        return f"; {source} gives no angle"
+    span = f"; {source} gives the angle from {known[0]:.4g} s to {known[-1]:.4g} s"
+    if source.startswith("tacho_"):
+        span += (" (its first pulse to its last; --true-angle reads the simulated angle of "
+                 "every sample)")
+    return span
+
+
 def indicators(path: Path, args: argparse.Namespace, profile_folder: Path,
                said: set[str] | None = None) -> Monitored:
     """The indicator blocks of the run at ``path`` with the command's options (module
@@ -490,7 +505,7 @@ def indicators(path: Path, args: argparse.Namespace, profile_folder: Path,
                  f"{step_settle_s:.4g} s after it starts)" if stretches > 1 else "in the run")
         settling = (f"after its start-up ({settle_s:.4g} s, monitor_settle_time_constants="
                     f"{cfg['monitor_settle_time_constants']:g}) with {MARGIN_SAMPLES} samples "
-                    "beyond each end")
+                    f"beyond each end{_known_span(time_s, angle, source)}")
         if whole == 0:
             raise GearVibrationError(f"{path}: no block can be made: the {args.gear} gear "
                                      f"turns no whole revolution {where} {settling}")
