@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 
 from gear_vibration_sim.accuracy import FlankTolerances
-from gear_vibration_sim.errors import ParameterError, inside
+from gear_vibration_sim.errors import GearVibrationError, ParameterError, inside
 from gear_vibration_sim.geometry import GearPair
 from gear_vibration_sim.params import SCHEMA, Param
 from gear_vibration_sim.stiffness import BeamIntegrals, Tooth, beam_integrals, hertz_stiffness
@@ -208,6 +208,30 @@ class Faults:
                                  f"before the last leaves (contact ratio "
                                  f"{pair.contact_ratio:.4f}: {pair.max_pairs + 1} pairs at once)")
         return self
+
+
+def gear_limit(name: str, cfg: Mapping[str, Any]) -> str | None:
+    """What the gears of ``cfg`` allow the fault field ``name``, where it is less than its
+    schema range (a tooth index below the gear's teeth, a crack within the tooth, 0.1 module of
+    wear): :meth:`Faults.checked`'s refusal of the schema's largest value, with the fault made
+    to act (a spall given a width); None where the gears set no tighter bound or ``cfg`` holds
+    no valid gears. So that a value refused by the schema's range is told the gears' bound at
+    once (``params.updated``), not after a second try within the range (an outside review).
+    """
+    spec = SCHEMA.get(name)
+    if spec is None or spec.group != "faults" or spec.high is None:
+        return None
+    probe = {**{p.name: cfg.get(p.name, p.default) for p in FIELDS}, name: spec.high}
+    if name == "spall_length_m" and not probe["spall_width_ratio"] > 0:
+        probe["spall_width_ratio"] = 0.5
+    try:
+        pair = GearPair.from_config(cfg)
+        Faults.from_config(probe).checked(pair)
+    except ParameterError as exc:
+        return exc.allowed if exc.name == name else None
+    except (KeyError, GearVibrationError):
+        return None
+    return None
 
 
 KINDS = ("crack", "spall", "breakage", "wear", "eccentricity", "accuracy")

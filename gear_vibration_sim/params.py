@@ -113,6 +113,14 @@ class Param:
             raise ParameterError(self.name, value, self.allowed())
         return value
 
+    def typed(self, value: Any) -> bool | int | float | str | tuple[float, ...]:
+        """``value`` coerced to this parameter's type as :meth:`validate` does, its range not
+        checked (:class:`ParameterError` for a wrong type, a non-finite number, a string not
+        among the choices): what a file or an assignment gives, whose range :func:`updated`
+        checks with the rest of the configuration.
+        """
+        return dataclasses.replace(self, low=None, high=None, zero_or=False).validate(value)
+
     def _validate_array(self, value: Any) -> tuple[float, ...]:
         """``value`` (a non-empty sequence of numbers) as a tuple of floats, each element
         checked as a float parameter with the same bounds; else :class:`ParameterError`.
@@ -492,12 +500,38 @@ def check_consistency(cfg: Mapping[str, Any]) -> None:
 
 
 def updated(cfg: Mapping[str, Any], changes: Mapping[str, Any]) -> dict[str, Any]:
-    """A new configuration: ``cfg`` with ``changes`` validated and applied (``cfg`` unchanged)."""
+    """A new configuration: ``cfg`` with ``changes`` validated and applied (``cfg`` unchanged).
+
+    A fault field refused by its schema range is also told what the configured gears allow
+    where that is less (``faults.gear_limit``, with the other changes that are valid).
+    """
     new = dict(cfg)
     for name, value in changes.items():
-        new[name] = validate(name, value)
+        try:
+            new[name] = validate(name, value)
+        except ParameterError as exc:
+            raise _with_gear_limit(exc, new, changes) from None
     check_consistency(new)
     return new
+
+
+def _with_gear_limit(exc: ParameterError, cfg: Mapping[str, Any],
+                     changes: Mapping[str, Any]) -> ParameterError:
+    """``exc`` with the gears' bound on its field appended (:func:`updated`)."""
+    if exc.name not in SCHEMA or SCHEMA[exc.name].group != "faults":
+        return exc
+    from gear_vibration_sim import faults  # the fault model builds on this schema
+
+    gears = dict(cfg)
+    for name, value in changes.items():
+        try:
+            gears[name] = validate(name, value)
+        except ParameterError:
+            continue
+    limit = faults.gear_limit(exc.name, gears)
+    if limit is None:
+        return exc
+    return ParameterError(exc.name, exc.value, f"{exc.allowed}; for these gears: {limit}")
 
 
 def checked(cfg: Mapping[str, Any]) -> dict[str, Any]:
@@ -595,7 +629,10 @@ def load_yaml_text(text: Any) -> Any:
 
 
 def parse_assignment(text: str) -> tuple[str, Any]:
-    """Parse a CLI ``name=value`` (value in YAML syntax) into a validated pair."""
+    """Parse a CLI ``name=value`` (value in YAML syntax) into a typed pair
+    (:meth:`Param.typed`: its range is checked by :func:`updated` with the rest of the
+    configuration, so a fault field is told the configured gears' bound too).
+    """
     name, sep, raw = text.partition("=")
     name = name.strip()
     if not sep or not name:
@@ -603,7 +640,7 @@ def parse_assignment(text: str) -> tuple[str, Any]:
     if name not in SCHEMA:
         validate(name, raw)
     value: Any = raw if SCHEMA[name].type is str else load_yaml_text(raw)
-    return name, validate(name, value)
+    return name, SCHEMA[name].typed(value)
 
 
 _PARAMS_FILE = "a readable ROS params YAML mapping"
@@ -747,14 +784,16 @@ def _file_sections(path: str | Path, fqn: str) -> dict[str, Any]:
 
 def load_yaml(path: str | Path, node_name: str = NODE_NAME,
               namespace: str = "") -> dict[str, Any]:
-    """Read, validated, the values a ROS params YAML sets for the node ``node_name`` in
-    ``namespace`` (:func:`_file_sections`); the parameters ROS owns
+    """Read, typed (:meth:`Param.typed`), the values a ROS params YAML sets for the node
+    ``node_name`` in ``namespace`` (:func:`_file_sections`); the parameters ROS owns
     (:data:`ROS_OWN_PARAMETERS`, :func:`load_ros_own`) are left out. Returns only the values
     the file sets; every unknown name is named at once (:class:`UnknownParameterError`).
+    Their ranges are checked where they are applied, with the rest of the configuration
+    (:func:`updated`, :func:`resolve`).
     """
     values = _file_sections(path, qualified_name(node_name, namespace))
     check_names(values)
-    return {name: validate(name, value) for name, value in values.items()
+    return {name: SCHEMA[name].typed(value) for name, value in values.items()
             if not is_ros_own(name)}
 
 

@@ -487,6 +487,32 @@ def test_checked_refuses_faults_the_pair_cannot_have(pair, changes, field):
     assert str(changes[field]) in str(info.value) or field.endswith("tooth")
 
 
+@pytest.mark.parametrize("changes, said", [
+    ({"crack_tooth": 400}, "; for these gears: 0 ≤ crack_tooth < 19 (teeth of the driving gear)"),
+    ({"crack_tooth": 400, "teeth_sun": 23}, "crack_tooth < 23 (teeth of the driving gear)"),
+    ({"spall_gear": "driven", "spall_tooth": -1}, "spall_tooth < 31 (teeth of the driven gear)"),
+    ({"wear_depth_driven_m": -1e-5}, "; for these gears: wear_depth_driven_m ≤ 0.00032 m"),
+    ({"crack_depth_m": 0.2}, "; for these gears: crack_depth_m ≤ 0.00393583 m"),
+    ({"crack_depth_m": 0.2, "crack_angle_deg": 10.0}, "crack_depth_m ≤ "),
+    ({"breakage_ratio": 2.0}, None), ({"speed_rpm": -5.0}, None)])
+def test_a_value_out_of_the_schemas_range_is_told_the_gears_bound(changes, said):
+    """A fault field refused by its schema range (the same for any gears) is told at once what
+    the configured gears allow where that is less, as their own check would (an outside review:
+    0.004 m of wear, inside the schema's 0.005 m, was refused only on a second try); a field
+    with no tighter bound, and any other, is told the schema range alone."""
+    with pytest.raises(ParameterError) as info:
+        params.updated(params.defaults(), changes)
+    text = str(info.value)
+    assert "is not allowed: " in text and ("for these gears" in text) is (said is not None)
+    assert said is None or said in text
+    if said is not None:           # the bound told is the one the gears' check applies
+        name = info.value.name
+        bound = F.gear_limit(name, params.updated(params.defaults(),
+                                                  {k: v for k, v in changes.items()
+                                                   if k != name}))
+        assert text.endswith(bound)
+
+
 @pytest.mark.parametrize("gear", ["driving", "driven"])
 def test_a_spall_on_the_part_a_breakage_removed_is_refused(pair, gear):
     """A spall that lies wholly on the broken-off tip of its tooth would be labelled and change

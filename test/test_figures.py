@@ -131,8 +131,8 @@ def test_figures_refuses_a_missing_preset_folder(tmp_path, capsys):
 def test_presets_are_node_params_files(path):
     doc = yaml.safe_load(path.read_text(encoding="utf-8"))
     assert list(doc) == [params.NODE_NAME] and list(doc[params.NODE_NAME]) == ["ros__parameters"]
-    assert params.load_yaml(path)            # validates every value against the schema
-    params.resolve(path)
+    assert params.load_yaml(path)            # types every value by the schema
+    params.resolve(path)                     # and checks their ranges
 
 
 def test_default_presets_is_the_source_tree():
