@@ -219,9 +219,14 @@ first four columns, and no preload."""
 
 def preload_column(tables: np.ndarray) -> np.ndarray:
     """S̄ = Σ_j s̄_j (N,) of kernel tables (:data:`SLOT_ROWS`): the pairs' preload at the
-    samples, zeros without slot columns.
+    samples, zeros without slot columns. Summed column by column, in the kernels' order
+    (:func:`slot_preload`; numpy's sum along the rows of the strided columns took 9 ms of a
+    live fault change on the revolution tables).
     """
-    return tables[:, SLOT_ROWS + 1::2].sum(axis=1)
+    preload = np.zeros(tables.shape[0])
+    for r in range(SLOT_ROWS + 1, tables.shape[1], 2):
+        preload += tables[:, r]
+    return preload
 
 
 @inline_jit

@@ -119,11 +119,11 @@ def break_phases(*tables: np.ndarray, cycles: int = 1, period: int = 1) -> np.nd
         t = np.asarray(table, dtype=float)
         if t.size < 3:
             continue
-        spread = float(np.ptp(t))
+        spread = float(t.max() - t.min())
         if spread == 0.0:
             continue
-        slope = np.roll(t, -1) - t                     # over cell i → i+1
-        kink = np.abs(slope - np.roll(slope, 1))       # at node i
+        slope = np.diff(np.concatenate((t[-1:], t, t[:1])))   # over cell i − 1 → i, periodic
+        kink = np.abs(np.diff(slope))                           # at node i
         found.append(np.flatnonzero(kink > BREAK_KINK * spread) * (cycles / t.size))
     if not found:
         return np.zeros(0)

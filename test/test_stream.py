@@ -501,6 +501,32 @@ def test_a_live_load_change_restarts_the_blocks_after_its_transient_and_a_fault_
 
 
 @needs_angle
+def test_a_live_change_of_the_block_length_counts_the_revolutions_on():
+    """monitor_revolutions 2 -> 3 while the node runs (25 rev/s): the blocks after the change
+    are of 3 revolutions, back to back, their first revolution counted from the run's start
+    (the first whole revolution after the change, ceil(25 t)) as the blocks before it were,
+    not from 1 again (an outside review: a new monitor counted from its first sample), and
+    their start times agree with their numbers."""
+    from gear_vibration_sim.monitoring import FIELDS
+
+    stream = SensorStream(params.updated(CFG, {"monitor_revolutions": 2}))
+    before = [dict(zip(FIELDS, m.message.data, strict=True))
+              for m in _topic(_run(stream, 25), "condition_indicators")]
+    change_s = stream.stepper.time_s
+    stream.update(params.updated(stream.cfg, {"monitor_revolutions": 3}))
+    after = [dict(zip(FIELDS, m.message.data, strict=True))
+             for m in _topic(_run(stream, 30, first=26), "condition_indicators")]
+    assert before and [b["revolutions"] for b in before] == [2] * len(before)
+    assert len(after) >= 4 and [a["revolutions"] for a in after] == [3] * len(after)
+    first = [a["first_revolution"] for a in after]
+    assert first[0] >= before[-1]["first_revolution"] + 2
+    assert first[0] == math.ceil(change_s * 25.0) or first[0] == math.ceil(change_s * 25.0) + 1
+    assert np.all(np.diff(first) == 3)
+    np.testing.assert_allclose([a["start_s"] for a in after], np.array(first) / 25.0,
+                               atol=2 / FS)
+
+
+@needs_angle
 def test_the_node_restarts_its_blocks_at_a_step_of_its_load_profile():
     """A ``steps`` load profile (100 -> 300 N·m at 0.6 s) of a cracked gear: no block spans the
     step, the first after it starts a settling time later, and NA4 (its own ensemble) reads
