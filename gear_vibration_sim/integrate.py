@@ -69,6 +69,7 @@ from gear_vibration_sim.model import (
     check_faults_modelled,
     flank_phase,
     interpolate,
+    kernel_tables_warmup,
     phase_terms,
     refresh_drive_reference,
     shaft_angle,
@@ -633,7 +634,8 @@ class Stepper:
         self._set(prepared)
         if prepared.sensor is not None:   # on a cold cache: the chain compiles in a child
             ahead(Warmup((advance_kernel,), self.advance, (0,)),       # while this compiles
-                  chain_warmup(prepared.sensor))                      # the longer stepping
+                  chain_warmup(prepared.sensor),                      # the longer stepping,
+                  kernel_tables_warmup())                             # and a live fault's
 
     def prepared(self, cfg: Mapping[str, Any], system: System) -> PreparedUpdate:
         """The update to ``cfg`` with a prebuilt ``system`` (e.g. a hand-made dimensionless

@@ -131,7 +131,7 @@ import numpy as np
 
 from gear_vibration_sim import faults as F
 from gear_vibration_sim import friction, geometry, stiffness
-from gear_vibration_sim.compiled import inline_jit, jit, noalloc_jit
+from gear_vibration_sim.compiled import Warmup, inline_jit, jit, noalloc_jit
 from gear_vibration_sim.errors import ParameterError
 from gear_vibration_sim.mesh import RevolutionMesh
 from gear_vibration_sim.params import checked
@@ -737,6 +737,20 @@ def kernel_tables(k_table: np.ndarray, gain_table: np.ndarray,
         _pair_columns(np.ascontiguousarray(pair_stiffness, dtype=float),
                       np.ascontiguousarray(pair_deviation, dtype=float), out)
     return out
+
+
+def _warm_kernel_tables() -> None:
+    """Kernel tables of one pair with a deviation over 3 samples (``_pair_columns``' types)."""
+    kernel_tables(np.ones(3), np.zeros(3), np.ones((1, 3)), np.ones((1, 3)))
+
+
+def kernel_tables_warmup() -> Warmup:
+    """The :class:`~gear_vibration_sim.compiled.Warmup` of the per-pair kernel tables, which a
+    node's first live fault with deviations (wear, eccentricity, an accuracy grade) needs: on a
+    cold cache it compiled then, 1.9 s with one waveform message 3.2 ticks late (an outside
+    review); warmed with the stepper's kernels, it compiles beside them.
+    """
+    return Warmup((_pair_columns,), _warm_kernel_tables)
 
 
 def output_tables(force_ratio: np.ndarray, torque_arm_driving_m: np.ndarray) -> np.ndarray:

@@ -90,16 +90,17 @@ def test_an_edit_of_model_py_recompiles_the_kernels_of_the_other_modules(tmp_pat
 _AHEAD_PROBE = """
 import json
 import numpy as np
-from gear_vibration_sim import integrate, params, sensor
+from gear_vibration_sim import integrate, model, params, sensor
 from gear_vibration_sim.analysis import bifurcation, lyapunov
 rows = integrate.Stepper(params.defaults()).advance(64)
+model.kernel_tables(np.ones(4), np.zeros(4), np.ones((2, 4)), np.ones((2, 4)))  # a live fault's
 cfg = params.updated(params.defaults(), {"parameter_set": "dimensionless"})
 settings = bifurcation.SweepSettings(transient_periods=2, record_periods=2,
                                      lyapunov_periods=2, lyapunov_transient_periods=1)
 sweep = bifurcation.sweep(cfg, "excitation_frequency", [1.4], lyapunov=True, settings=settings)
 stats = {k.__name__: [sum(k.stats.cache_hits.values()), sum(k.stats.cache_misses.values())]
          for k in (integrate.advance_kernel, sensor._chunk, lyapunov._benettin_batch,
-                   integrate.batch_kernel)}
+                   integrate.batch_kernel, model._pair_columns)}
 print(json.dumps({"stats": stats, "finite": bool(np.isfinite(rows).all()
                                                   and np.isfinite(sweep.lyapunov).all())}))
 """
@@ -110,9 +111,10 @@ print(json.dumps({"stats": stats, "finite": bool(np.isfinite(rows).all()
 def test_ahead_compiles_the_second_kernel_in_a_child_with_the_real_argument_types(tmp_path):
     """On an empty cache a stepper with the sensor chain, and a sweep with Lyapunov exponents,
     each compile their second kernel in a child process (compiled.ahead) while this process
-    compiles the first: this process then loads the second from the cache (a hit, no miss),
-    which holds only if the warmup's argument types are the real call's. A second run in the
-    same cache compiles nothing.
+    compiles the first (the stepper also its per-pair kernel tables, a live fault's, which the
+    node then needs without compiling): this process then loads them from the cache (a hit, no
+    miss), which holds only if the warmup's argument types are the real call's. A second run
+    in the same cache compiles nothing.
     """
     cache = tmp_path / "cache"
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
@@ -124,6 +126,7 @@ def test_ahead_compiles_the_second_kernel_in_a_child_with_the_real_argument_type
     assert runs[0]["finite"] and runs[1]["finite"]
     assert cold["advance_kernel"][1] >= 1 and cold["_benettin_batch"][1] >= 1   # compiled here
     assert cold["_chunk"] == [1, 0] and cold["batch_kernel"] == [1, 0]          # by the child
+    assert cold["_pair_columns"] == [1, 0]
     assert all(hits >= 1 and misses == 0 for hits, misses in warm.values()), warm
 
 
