@@ -130,9 +130,10 @@ class Faults:
         past its centre line (q sin υ ≤ h_r) and, along the centre line, within the tooth's
         height (q cos υ ≤ r_a − r_f: a shallow crack longer than that leaves the tooth); the
         spall within the active profile and, on a broken tooth, not wholly on the part broken
-        off (it would be labelled and change nothing); an accuracy grade for gears within
-        ISO 1328-1's scope (``accuracy.FlankTolerances.of``); wear depth and eccentricity
-        at most :data:`MAX_DEVIATION_MODULES` modules.
+        off (it would be labelled and change nothing), its length and centre whenever one of
+        its fields is set (a spall still without its width too); an accuracy grade for gears
+        within ISO 1328-1's scope (``accuracy.FlankTolerances.of``); wear depth and
+        eccentricity at most :data:`MAX_DEVIATION_MODULES` modules.
         """
         for prefix in ("crack", "spall", "breakage"):
             gear, tooth = getattr(self, f"{prefix}_gear"), getattr(self, f"{prefix}_tooth")
@@ -161,7 +162,10 @@ class Faults:
                 raise ParameterError("crack_depth_m", self.crack_depth_m,
                                      f"crack_depth_m ≤ {inside(min(centre, along), 'high')} "
                                      f"m: {reason}")
-        if self.has_spall:
+        if self.spall_length_m > 0 or self.spall_width_ratio > 0 or self.spall_center_m != 0:
+            # set while the spall is not yet whole (a length without a width): a place that no
+            # spall can have is refused at once, not when the last of its sizes comes (a
+            # request for that size refused naming another field, an outside review)
             longest, (lo, hi) = spall_centre_range_m(pair, self)
             if self.spall_length_m > longest * (1 + 1e-12):
                 raise ParameterError("spall_length_m", self.spall_length_m,
@@ -175,7 +179,7 @@ class Faults:
                                      f" m long on the {self.spall_gear} gear: within its "
                                      f"active profile, s = {pair.s_start_m:.6g} ... "
                                      f"{pair.s_end_m:.6g} m on the line of action")
-            if (self.has_breakage and self.breakage_gear == self.spall_gear
+            if (self.has_spall and self.has_breakage and self.breakage_gear == self.spall_gear
                     and self.breakage_tooth == self.spall_tooth):
                 start, end = contact_interval(pair, self, self.spall_tooth, self.spall_tooth)
                 s_lo, s_hi = spall_interval(pair, self)

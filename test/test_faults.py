@@ -513,6 +513,20 @@ def test_a_value_out_of_the_schemas_range_is_told_the_gears_bound(changes, said)
         assert text.endswith(bound)
 
 
+@pytest.mark.parametrize("changes, field", [
+    ({"spall_center_m": 0.5}, "spall_center_m"), ({"spall_length_m": 6e-3}, "spall_length_m"),
+    ({"spall_width_ratio": 0.5, "spall_center_m": -8e-3}, "spall_center_m")])
+def test_a_spall_not_yet_whole_is_checked_where_it_lies(pair, changes, field):
+    """A spall's place and length are checked while it still lacks a size (no width, or no
+    length): the path of contact runs from -7.84 to 7.29 mm and holds at most 5.36 mm of
+    profile, so a centre or a length no spall can have is refused naming itself, not later
+    when the last size is set (an outside review: the width was then refused naming the
+    centre). The pitch point, the default centre, lies on every path."""
+    with pytest.raises(ParameterError, match=field):
+        F.Faults.from_config(changes).checked(pair)
+    assert F.Faults.from_config({"spall_length_m": 1e-3}).checked(pair)
+
+
 @pytest.mark.parametrize("gear", ["driving", "driven"])
 def test_a_spall_on_the_part_a_breakage_removed_is_refused(pair, gear):
     """A spall that lies wholly on the broken-off tip of its tooth would be labelled and change

@@ -321,6 +321,14 @@ def test_a_crack_grows_live_and_one_too_deep_is_refused_naming_the_field(harness
     result = h.set("crack_depth_m", 6e-3)
     assert not result.successful and "crack_depth_m" in result.reason, result.reason
     assert _the_same_everywhere(h, "crack_depth_m") == 1.5e-3
+    # a change that makes another value invalid is named first (at 70° the sun's tooth holds
+    # 2.96 mm of crack, not 3.9)
+    assert h.set("crack_depth_m", 3.9e-3).successful
+    result = h.set("crack_angle_deg", 70.0)
+    assert not result.successful and result.reason.startswith(
+        "crack_angle_deg = 70.0 is refused, because with it parameter 'crack_depth_m' = "
+        "0.0039 is not allowed: crack_depth_m ≤ 0.00296"), result.reason
+    assert _the_same_everywhere(h, "crack_angle_deg") == 45.0
     before = len(h.messages("waveform"))
     h.wait_for(lambda: len(h.messages("waveform")) > before + 5)
     _assert_gap_free(h.waveform())

@@ -201,6 +201,17 @@ def _refused(reason: str) -> SetParametersResult:
     return SetParametersResult(successful=False, reason=reason)
 
 
+def _reason(changes: dict[str, Any], exc: GearVibrationError) -> str:
+    """The refusal of ``changes``: ``exc``'s message, led by the request where it names another
+    parameter, one the request makes invalid (``crack_angle_deg`` = 70 with a crack deeper
+    than the tooth holds at 70°: the reason named only ``crack_depth_m``, an outside review).
+    """
+    if not isinstance(exc, ParameterError) or exc.name in changes:
+        return str(exc)
+    asked = ", ".join(f"{name} = {value!r}" for name, value in changes.items())
+    return f"{asked} is refused, because with it {exc}"
+
+
 class GearVibrationNode(Node):
     """The virtual sensor node (``gear_vibration`` unless renamed); see the module docstring.
 
@@ -326,7 +337,7 @@ class GearVibrationNode(Node):
                 _check_recording_folder(cfg["record_path"])
             prepared = self.stream.prepare(cfg)
         except GearVibrationError as exc:
-            return _refused(str(exc))
+            return _refused(_reason(changes, exc))
         except Exception as exc:
             self.get_logger().error(f"preparing {changes} failed: {traceback.format_exc()}")
             return _refused(f"the change could not be prepared: {exc!r}")
