@@ -124,7 +124,7 @@ class BlockMonitor:
         return int(self._angle.size)
 
     def restart(self, settle_s: float | None = None, continuous: bool = False,
-                points: int | None = None) -> None:
+                points: int | None = None, revolutions: int | None = None) -> None:
         """Start a new stretch of blocks: the next starts at the first whole revolution fed at
         or after ``settle_s`` (s; None: the present one), the end of what interrupted them (a
         step's transient), with :data:`MARGIN_SAMPLES` samples before it, and NA4's ensemble
@@ -133,8 +133,13 @@ class BlockMonitor:
         are forgotten: those fed next do not continue them (an angle not known in between),
         unless ``continuous`` (a live change of the operating conditions: the angle, wrapped or
         not, counts its revolutions on). ``points``: a new grid of angle points per revolution
-        for the blocks from now on (None: the present one).
+        for the blocks from now on, ``revolutions`` a new number of revolutions per block (None:
+        the present ones).
         """
+        if revolutions is not None:
+            if int(revolutions) != revolutions or revolutions < 1:
+                raise ParameterError("revolutions", revolutions, "a whole number >= 1")
+            self.revolutions = int(revolutions)
         if points is not None:
             check_resolution(points, self.teeth)
             self.points = int(points)

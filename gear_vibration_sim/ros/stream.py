@@ -153,7 +153,15 @@ class SensorStream:
         # searched as the samples come (_monitor_rows)
         self._steps_s = np.zeros(0)
         self._steps_searched_s = self.stepper.time_s - 1.0 / self.sample_rate_hz
-        if changed("monitor_revolutions", "monitor_settle_time_constants"):
+        if (self.monitor is not None and cfg["monitor_revolutions"] > 0
+                and changed("monitor_revolutions", "monitor_settle_time_constants")):
+            # new blocks, NA4's own ensemble, the revolutions counted on from the run's start
+            # (a new monitor counted them from its first sample: an outside review)
+            self.monitor.restart(
+                self.stepper.time_s + self._settle_s if restarted else self._settle_s,
+                continuous=True, points=live_views.monitor_points(cfg, speed),
+                revolutions=cfg["monitor_revolutions"])
+        elif changed("monitor_revolutions", "monitor_settle_time_constants"):
             self.monitor = live_views.driving_gear_monitor(cfg, integrate.CHANNELS,
                                                            self.stepper.system, speed)
             if self.monitor is not None and restarted:
