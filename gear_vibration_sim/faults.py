@@ -225,6 +225,8 @@ def gear_limit(name: str, cfg: Mapping[str, Any]) -> str | None:
     spec = SCHEMA.get(name)
     if spec is None or spec.group != "faults" or spec.high is None:
         return None
+    if name in ECCENTRICITIES:        # two bounds: the tighter is told (the probe meets the
+        return _eccentricity_limit(name, cfg)     # 0.1 module first, an outside review)
     probe = {**{p.name: cfg.get(p.name, p.default) for p in FIELDS}, name: spec.high}
     if name == "spall_length_m" and not probe["spall_width_ratio"] > 0:
         probe["spall_width_ratio"] = 0.5
@@ -236,6 +238,31 @@ def gear_limit(name: str, cfg: Mapping[str, Any]) -> str | None:
     except (KeyError, GearVibrationError):
         return None
     return None
+
+
+ECCENTRICITIES = ("eccentricity_driving_m", "eccentricity_driven_m")
+
+
+def _eccentricity_limit(name: str, cfg: Mapping[str, Any]) -> str | None:
+    """:func:`gear_limit` of an eccentricity: at most :data:`MAX_DEVIATION_MODULES` modules
+    and, with the other gear's, below the contact shift that overlaps two pairs
+    (:meth:`Faults.checked`), whichever is less.
+    """
+    try:
+        pair = GearPair.from_config(cfg)
+        other = next(n for n in ECCENTRICITIES if n != name)
+        mate = float(cfg.get(other, 0.0))
+    except (KeyError, TypeError, ValueError, GearVibrationError):
+        return None
+    modules = MAX_DEVIATION_MODULES * pair.module_m
+    overlap = eccentric_overlap_m(pair) - mate
+    if modules < overlap:
+        return f"{name} ≤ {modules:g} m ({MAX_DEVIATION_MODULES:g} module)"
+    if overlap <= 0:
+        return None                   # the mate's alone is refused, naming the mate
+    return (f"{name} < {inside(overlap, 'high')} m: with {other} = {mate:g} m, below the "
+            f"contact shift {inside(eccentric_overlap_m(pair), 'high')} m that brings the "
+            "next tooth pair into contact before the last leaves")
 
 
 KINDS = ("crack", "spall", "breakage", "wear", "eccentricity", "accuracy")

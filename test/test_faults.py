@@ -494,6 +494,11 @@ def test_checked_refuses_faults_the_pair_cannot_have(pair, changes, field):
     ({"wear_depth_driven_m": -1e-5}, "; for these gears: wear_depth_driven_m ≤ 0.00032 m"),
     ({"crack_depth_m": 0.2}, "; for these gears: crack_depth_m ≤ 0.00393583 m"),
     ({"crack_depth_m": 0.2, "crack_angle_deg": 10.0}, "crack_depth_m ≤ "),
+    ({"pair": "internal", "eccentricity_driving_m": -1e-6},     # the overlap is tighter
+     "; for these gears: eccentricity_driving_m < 0.000194904 m: with eccentricity_driven_m"),
+    ({"pair": "internal", "eccentricity_driven_m": 1.0, "eccentricity_driving_m": 1e-4},
+     "eccentricity_driven_m < 9.49044e-05 m: with eccentricity_driving_m = 0.0001 m"),
+    ({"eccentricity_driving_m": 1.0}, "eccentricity_driving_m ≤ 0.00032 m (0.1 module)"),
     ({"breakage_ratio": 2.0}, None), ({"speed_rpm": -5.0}, None)])
 def test_a_value_out_of_the_schemas_range_is_told_the_gears_bound(changes, said):
     """A fault field refused by its schema range (the same for any gears) is told at once what
