@@ -18,7 +18,7 @@ from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
 
-from gear_vibration_sim.params import NODE_NAME, load_ros_own, load_yaml
+from gear_vibration_sim.params import NODE_NAME, defaults, load_ros_own, load_yaml, updated
 from launch import LaunchDescription
 
 
@@ -28,7 +28,9 @@ def _node(context):
     if not namespace.startswith("/"):   # inside a PushRosNamespace, as launch_ros's Node does
         namespace = f"{context.launch_configurations.get('ros_namespace', '')}/{namespace}"
     # use_sim_time etc. passed on to ROS beside the node's own
-    values = {**load_ros_own(path, NODE_NAME, namespace), **load_yaml(path, NODE_NAME, namespace)}
+    own = load_yaml(path, NODE_NAME, namespace)
+    updated(defaults(), own)                    # a bad value (its range) stops the launch here
+    values = {**load_ros_own(path, NODE_NAME, namespace), **own}
     record = LaunchConfiguration("record").perform(context).lower()
     if record:   # given on the command line: overrides the file's value
         values["record"] = record == "true"

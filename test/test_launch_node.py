@@ -97,6 +97,15 @@ def test_a_namespaced_section_applies_in_its_namespace_with_ros_own_values(launc
     assert values == {"use_sim_time": True, "speed_rpm": 800.0}
 
 
+def test_a_bad_value_stops_the_launch_with_the_reason(launch_file, tmp_path):
+    """The file's values are typed as read and their ranges checked before the node starts
+    (an outside review: with the ranges left to the node, the launch started it)."""
+    path = tmp_path / "p.yaml"
+    path.write_text("gear_vibration:\n  ros__parameters: {speed_rpm: -5.0}\n")
+    with pytest.raises(ParameterError, match="1 ≤ speed_rpm ≤ 20000 rpm"):
+        _run(launch_file, path)
+
+
 def test_a_file_that_sets_nothing_for_the_node_stops_the_launch_naming_the_section(
         launch_file, tmp_path):
     path = tmp_path / "p.yaml"
