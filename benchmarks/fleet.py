@@ -255,6 +255,7 @@ def main() -> None:
     parser.add_argument("--selections", default="default,sensor_only")
     args = parser.parse_args()
     EXTRA.update(params.parse_assignment(a) for a in args.set)
+    params.updated(params.defaults(), EXTRA)     # a bad --set refused before anything starts
     sizes = [int(s) for s in args.sizes.split(",")]
     selections = {k: v for k, v in (("default", ""), ("sensor_only", sensor_only()))
                   if k in args.selections.split(",")}

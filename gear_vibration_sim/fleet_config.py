@@ -125,6 +125,7 @@ def parse(doc: Any, assignments: Iterable[str] = ()) -> Fleet:
             raise ParameterError(f"overrides.{name}", value, "a gearbox of the fleet (" +
                                  ", ".join(names[:5]) + (", ..." if len(names) > 5 else "") + ")")
     forced = dict(params.parse_assignment(a) for a in assignments)
+    params.updated(params.defaults(), forced)    # a bad --set named as given, not by gearbox
     seed = {"noise_seed": forced.pop("noise_seed")} if "noise_seed" in forced else {}
     base = _checked("defaults", params.defaults(), {**defaults, **seed})
     values: dict[str, dict[str, Any]] = {}

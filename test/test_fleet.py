@@ -64,6 +64,10 @@ def test_a_count_names_the_gearboxes_and_overrides_go_over_the_defaults():
     forced = fleet_config.parse({"fleet": {"gearboxes": 3}}, ["noise_seed=5"])
     assert [forced.configs[n]["noise_seed"] for n in forced.names] == [5, 6, 7]
     assert all("noise_seed" in forced.values[n] for n in forced.names)   # beats a global -p
+    for bad in ("speed_rpm=-5", "noise_seed=-1"):      # named as given, not by gearbox
+        with pytest.raises(ParameterError) as err:
+            fleet_config.parse({"fleet": {"gearboxes": 2}}, [bad])
+        assert err.value.name == bad.split("=")[0]
     assert fleet_config.parse({"fleet": {"gearboxes": ["pump_a", "fan"]}}).names == ("pump_a",
                                                                                     "fan")
 
