@@ -211,6 +211,16 @@ def test_a_run_too_short_for_the_tachometer_says_where_its_angle_is_known(tmp_pa
     assert "--true-angle" in err and not out.exists()
     assert main([*argv, "--true-angle"]) == 0
     np.testing.assert_allclose(table(out)["start_s"], [0.08], atol=1e-4)
+    # a recording without the true angle is not offered it
+    with np.load(run) as f:
+        data, channels = f["data"], [str(c) for c in f["channels"]]
+    keep = [i for i, c in enumerate(channels) if not c.endswith("_angle_rad")]
+    bare = tmp_path / "bare.npz"
+    np.savez(bare, data=data[:, keep], channels=np.array([channels[i] for i in keep]),
+             **{k: v for k, v in np.load(run).items() if k not in ("data", "channels")})
+    assert main(["monitor", str(bare), *argv[2:]]) == 2
+    err = capsys.readouterr().err
+    assert "its first pulse to its last)" in err and "--true-angle" not in err
 
 
 def test_teeth_come_from_the_files_configuration_or_set(tmp_path):

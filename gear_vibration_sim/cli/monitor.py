@@ -432,18 +432,19 @@ def block_length(configs: Sequence[dict[str, Any]], pair: GearPair, gear: str,
     return n
 
 
-def _known_span(time_s: np.ndarray, angle: np.ndarray, source: str) -> str:
+def _known_span(time_s: np.ndarray, angle: np.ndarray, source: str, true_angle: bool) -> str:
     """Where the run's angle from ``source`` is known (finite), for a message: a tachometer
     gives it from its first pulse to its last only, which can be what leaves no whole
-    revolution in a short run (an outside review), with the way round it.
+    revolution in a short run (an outside review), with the way round it where the run has
+    the true angle (``true_angle``).
     """
     known = time_s[np.isfinite(angle)]
     if known.size == 0:
         return f"; {source} gives no angle"
     span = f"; {source} gives the angle from {known[0]:.4g} s to {known[-1]:.4g} s"
     if source.startswith("tacho_"):
-        span += (" (its first pulse to its last; --true-angle reads the simulated angle of "
-                 "every sample)")
+        span += " (its first pulse to its last" + ("; --true-angle reads the simulated angle "
+                                                   "of every sample)" if true_angle else ")")
     return span
 
 
@@ -464,7 +465,11 @@ def indicators(path: Path, args: argparse.Namespace, profile_folder: Path,
         revolution_samples,
     )
 
+    has_angle = False
+
     def select(channels: list[str]) -> list[str]:
+        nonlocal has_angle
+        has_angle = f"{args.gear}_angle_rad" in channels
         if "time_s" not in channels:
             raise GearVibrationError(f"{path} has no 'time_s' channel")
         return ["time_s", signal_channel(channels, args.channel),
@@ -505,7 +510,7 @@ def indicators(path: Path, args: argparse.Namespace, profile_folder: Path,
                  f"{step_settle_s:.4g} s after it starts)" if stretches > 1 else "in the run")
         settling = (f"after its start-up ({settle_s:.4g} s, monitor_settle_time_constants="
                     f"{cfg['monitor_settle_time_constants']:g}) with {MARGIN_SAMPLES} samples "
-                    f"beyond each end{_known_span(time_s, angle, source)}")
+                    f"beyond each end{_known_span(time_s, angle, source, has_angle)}")
         if whole == 0:
             raise GearVibrationError(f"{path}: no block can be made: the {args.gear} gear "
                                      f"turns no whole revolution {where} {settling}")
