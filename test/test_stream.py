@@ -527,6 +527,25 @@ def test_a_live_change_of_the_block_length_counts_the_revolutions_on():
 
 
 @needs_angle
+def test_a_monitor_switched_on_within_a_run_counts_from_the_runs_start():
+    """monitor_revolutions 0 -> 2 at 0.5 s (25 rev/s): the new monitor's first block starts at
+    the first whole revolution after its settling time (from t = 0), numbered from the run's
+    start as a monitor running from it numbers it (an outside review: from 1 again)."""
+    from gear_vibration_sim.monitoring import FIELDS
+
+    stream = SensorStream(params.updated(CFG, {"monitor_revolutions": 0}))
+    _run(stream, 25)
+    assert stream.monitor is None
+    stream.update(params.updated(stream.cfg, {"monitor_revolutions": 2}))
+    after = [dict(zip(FIELDS, m.message.data, strict=True))
+             for m in _topic(_run(stream, 20, first=26), "condition_indicators")]
+    first = [a["first_revolution"] for a in after]
+    assert len(after) >= 3 and first[0] >= 13 and np.all(np.diff(first) == 2)
+    np.testing.assert_allclose([a["start_s"] for a in after], np.array(first) / 25.0,
+                               atol=2 / FS)
+
+
+@needs_angle
 def test_the_node_restarts_its_blocks_at_a_step_of_its_load_profile():
     """A ``steps`` load profile (100 -> 300 N·m at 0.6 s) of a cracked gear: no block spans the
     step, the first after it starts a settling time later, and NA4 (its own ensemble) reads

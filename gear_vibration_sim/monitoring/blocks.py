@@ -98,11 +98,14 @@ class BlockMonitor:
     :func:`~.tsa.points_per_revolution`; fix it for a run so blocks compare). Blocks start at
     the first whole revolution that begins at or after the time ``settle_s`` (s, on the times
     fed; samples before it serve only as the interpolation's margin) with
-    :data:`MARGIN_SAMPLES` samples before it.
+    :data:`MARGIN_SAMPLES` samples before it. ``turned_rad``: the unwrapped angle (rad) of the
+    sample before the first fed, for a monitor started within a run (None: the revolutions
+    count from the first sample fed, revolution 0 holding its angle).
     """
 
     def __init__(self, teeth: int, points: int, revolutions: int,
-                 shaft_orders: int = SHAFT_ORDERS, settle_s: float = 0.0) -> None:
+                 shaft_orders: int = SHAFT_ORDERS, settle_s: float = 0.0,
+                 turned_rad: float | None = None) -> None:
         check_resolution(points, teeth)
         if int(revolutions) != revolutions or revolutions < 1:
             raise ParameterError("revolutions", revolutions, "a whole number >= 1")
@@ -115,6 +118,8 @@ class BlockMonitor:
         self._next: int | None = None       # first revolution of the next block
         self._variances: list[float] = []    # of the ensemble's blocks (NA4)
         self.blocks_done = 0
+        # the unwrapping's reference before the first sample (then the last sample's)
+        self._turned = np.zeros(0) if turned_rad is None else np.array([float(turned_rad)])
 
     @property
     def buffered_samples(self) -> int:
@@ -149,6 +154,8 @@ class BlockMonitor:
             self.settle_s = float(settle_s)
         kept = 1 if continuous else 0     # the last sample: the unwrapping's reference
         self._keep(self._angle.size - kept)
+        if not continuous:
+            self._turned = np.zeros(0)
         self._next = None
         self._variances = []
 
@@ -182,7 +189,7 @@ class BlockMonitor:
                                  "finite times increasing at every sample, from the last "
                                  "one fed before")
         require_finite("x", x, time_s)
-        previous = self._angle[-1:]          # continue the unwrapped angle fed before
+        previous = self._angle[-1:] if self._angle.size else self._turned   # continue it
         joined = np.unwrap(np.concatenate((previous, angle)))
         check_increasing(joined, "angle_rad")
         angle = joined[previous.size:]

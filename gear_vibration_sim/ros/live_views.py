@@ -84,8 +84,8 @@ class RecentSamples:
 
 
 def driving_gear_monitor(cfg: Mapping[str, Any], channels: Sequence[str],
-                         system: System | None = None, speed: Profile | None = None
-                         ) -> BlockMonitor | None:
+                         system: System | None = None, speed: Profile | None = None,
+                         turned_rad: float | None = None) -> BlockMonitor | None:
     """A block monitor of the driving gear for ``cfg`` (``monitor_revolutions`` per block), or
     None when ``monitor_revolutions`` is 0 or ``channels`` lack :data:`MONITOR_ANGLE`.
 
@@ -94,14 +94,17 @@ def driving_gear_monitor(cfg: Mapping[str, Any], channels: Sequence[str],
     start-up transient of a run from rest stays out of NA4's running variance.
 
     Angle points per revolution: :func:`monitor_points` of ``cfg`` and ``speed`` (the running
-    speed profile, else that of ``cfg``).
+    speed profile, else that of ``cfg``). ``turned_rad``: the driving gear's unwrapped angle
+    at the last sample before the monitor's first (a monitor started within a run counts the
+    revolutions from the run's start; None: from its first sample).
     """
     if cfg["monitor_revolutions"] == 0 or MONITOR_ANGLE not in channels:
         return None
     return BlockMonitor(GearPair.from_config(cfg).teeth_1,
                         monitor_points(cfg, speed_profile(cfg) if speed is None else speed),
                         cfg["monitor_revolutions"],
-                        settle_s=monitor_settling_s(cfg, channels, system))
+                        settle_s=monitor_settling_s(cfg, channels, system),
+                        turned_rad=turned_rad)
 
 
 def monitor_settling_s(cfg: Mapping[str, Any], channels: Sequence[str],

@@ -134,6 +134,7 @@ class SensorStream:
         # channel not yet behind a block
         self._clipped_runs = (np.zeros(0), np.zeros(0))
         self.monitor: BlockMonitor | None = None   # the condition indicators' (None: off)
+        self._turned_rad: float | None = None        # the driving angle emitted, unwrapped
         self._fed_s = -math.inf                      # the time of the last sample emitted
         self._recent = live_views.RecentSamples(round(self.sample_rate_hz))
         self._views(self.cfg)
@@ -163,9 +164,10 @@ class SensorStream:
                 revolutions=cfg["monitor_revolutions"])
         elif changed("monitor_revolutions", "monitor_settle_time_constants"):
             self.monitor = live_views.driving_gear_monitor(cfg, integrate.CHANNELS,
-                                                           self.stepper.system, speed)
-            if self.monitor is not None and restarted:
-                self.monitor.restart(self.stepper.time_s + self._settle_s)   # its transient
+                                                           self.stepper.system, speed,
+                                                           self._turned_rad)
+            if self.monitor is not None and restarted:                    # its transient
+                self.monitor.restart(self.stepper.time_s + self._settle_s, continuous=True)
         elif self.monitor is not None and restarted:
             # another operating condition: blocks after its transient, NA4's own ensemble, on
             # a finer grid when the gear may now turn slower than the present one holds
@@ -315,6 +317,10 @@ class SensorStream:
                 rows[:, self._view_columns], self._view), t_ns))
         vibration = rows[:, CHANNEL[VIEW[0]]]
         self._recent.push(vibration)
+        angle = rows[:, CHANNEL[live_views.MONITOR_ANGLE]]   # a monitor switched on later
+        turned = np.unwrap(angle if self._turned_rad is None else np.concatenate(  # counts on
+            ([self._turned_rad], angle)))
+        self._turned_rad = float(turned[-1])
         if self.monitor is not None:
             self._note_clipping(rows[:, CHANNEL["time_s"]], vibration)
             for block in self._monitor_rows(self.monitor, rows, vibration):
