@@ -2,6 +2,9 @@
 
 import dataclasses
 import math
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -524,6 +527,26 @@ def test_a_live_change_of_the_block_length_counts_the_revolutions_on():
     assert np.all(np.diff(first) == 3)
     np.testing.assert_allclose([a["start_s"] for a in after], np.array(first) / 25.0,
                                atol=2 / FS)
+
+
+_LOADED_PROBE = """
+from gear_vibration_sim import model, params
+from gear_vibration_sim.ros.stream import SensorStream
+before = len(model._pair_columns.signatures)
+SensorStream(params.defaults())
+print(before, len(model._pair_columns.signatures))
+"""
+
+
+@pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="needs compilation")
+def test_the_stream_loads_a_live_faults_kernel_at_start_up():
+    """A live fault with deviations (wear, eccentricity, an accuracy grade) needs the per-pair
+    kernel tables (model._pair_columns): a new process's stream has it loaded before its first
+    tick, as it has the stepping kernel, so the first such change does not load it (0.1 s from
+    the cache, a compilation on a cold one: an outside review measured 1.94 s)."""
+    out = subprocess.run([sys.executable, "-c", _LOADED_PROBE], capture_output=True,
+                         text=True, check=True, timeout=600).stdout.split()
+    assert out[-2:] == ["0", "1"]
 
 
 @needs_angle

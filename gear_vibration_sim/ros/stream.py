@@ -57,7 +57,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from gear_vibration_sim import faults, integrate, operating, profiles, sensor
+from gear_vibration_sim import faults, integrate, model, operating, profiles, sensor
 from gear_vibration_sim.errors import NumericalError, ParameterError
 from gear_vibration_sim.monitoring import FIELDS, Block, BlockMonitor
 from gear_vibration_sim.params import NODE_NAME
@@ -119,6 +119,7 @@ class SensorStream:
         self.start_time_ns = int(start_time_ns)
         self.stepper = integrate.Stepper(dict(cfg))
         self.stepper.advance(0)   # compiles (or loads) the kernel now rather than in a tick
+        model.kernel_tables_warmup().run()   # and a live fault's (0.1 s from the cache)
         self.sample_rate_hz = float(self.cfg["sample_rate_hz"])
         self.samples_emitted = 0
         self.error: str | None = None
