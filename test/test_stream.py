@@ -550,6 +550,38 @@ def test_the_stream_loads_a_live_faults_kernel_at_start_up():
 
 
 @needs_angle
+@pytest.mark.parametrize("change", [{"monitor_revolutions": 3},
+                                    {"monitor_settle_time_constants": 10.1},
+                                    {"monitor_revolutions": 0}])
+@pytest.mark.parametrize("transient", ["profile step", "live load change"])
+def test_a_live_monitor_change_keeps_the_wait_for_a_transient(change, transient):
+    """A load step at 0.6 s (a steps profile, or a live change of load_torque_nm), then, 0.02 s
+    later, a live change of monitor_revolutions or monitor_settle_time_constants, or the
+    monitor switched off and on again at once: no block starts within the step's settling time (an
+    outside review: the change reset the wait to the settling time from the run's start, and
+    the first block started at 0.64 s instead of after 0.659)."""
+    from gear_vibration_sim.monitoring import FIELDS
+    from gear_vibration_sim.ros import live_views
+
+    steps = {"load_profile": "steps", "load_profile_steps": "0.6:300"}
+    stream = SensorStream(params.updated(CFG, {"monitor_revolutions": 2,
+                                               **(steps if transient == "profile step"
+                                                  else {})}))
+    _run(stream, 30)
+    if transient == "live load change":
+        stream.update(params.updated(stream.cfg, {"load_torque_nm": 300.0}))
+    _run(stream, 1, first=31)
+    stream.update(params.updated(stream.cfg, change))
+    if change.get("monitor_revolutions") == 0:                    # and on again at once
+        stream.update(params.updated(stream.cfg, {"monitor_revolutions": 2}))
+    settle_s = live_views.monitor_settling_s(stream.cfg, integrate.CHANNELS,
+                                             stream.stepper.system)
+    after = [dict(zip(FIELDS, m.message.data, strict=True))
+             for m in _topic(_run(stream, 25, first=32), "condition_indicators")]
+    assert after and after[0]["start_s"] >= 0.6 + settle_s - 1 / FS
+
+
+@needs_angle
 def test_a_monitor_switched_on_within_a_run_counts_from_the_runs_start():
     """monitor_revolutions 0 -> 2 at 0.5 s (25 rev/s): the new monitor's first block starts at
     the first whole revolution after its settling time (from t = 0), numbered from the run's

@@ -136,6 +136,7 @@ class SensorStream:
         self._clipped_runs = (np.zeros(0), np.zeros(0))
         self.monitor: BlockMonitor | None = None   # the condition indicators' (None: off)
         self._turned_rad: float | None = None        # the driving angle emitted, unwrapped
+        self._changed_s = 0.0     # the last live change of the operating conditions (s)
         self._fed_s = -math.inf                      # the time of the last sample emitted
         self._recent = live_views.RecentSamples(round(self.sample_rate_hz))
         self._views(self.cfg)
@@ -148,6 +149,8 @@ class SensorStream:
             return old is None or any(cfg[n] != old[n] for n in names)
 
         restarted = old is not None and profiles.restarts(old, cfg)
+        if restarted:
+            self._changed_s = self.stepper.time_s
         speed = self.stepper.speed_profile
         self._settle_s = live_views.monitor_settling_s(cfg, integrate.CHANNELS,
                                                        self.stepper.system)
@@ -159,22 +162,21 @@ class SensorStream:
                 and changed("monitor_revolutions", "monitor_settle_time_constants")):
             # new blocks, NA4's own ensemble, the revolutions counted on from the run's start
             # (a new monitor counted them from its first sample: an outside review)
-            self.monitor.restart(
-                self.stepper.time_s + self._settle_s if restarted else self._settle_s,
-                continuous=True, points=live_views.monitor_points(cfg, speed),
-                revolutions=cfg["monitor_revolutions"])
+            self.monitor.restart(self._settled_s(), continuous=True,
+                                 points=live_views.monitor_points(cfg, speed),
+                                 revolutions=cfg["monitor_revolutions"])
         elif changed("monitor_revolutions", "monitor_settle_time_constants"):
             self.monitor = live_views.driving_gear_monitor(cfg, integrate.CHANNELS,
                                                            self.stepper.system, speed,
                                                            self._turned_rad)
-            if self.monitor is not None and restarted:                    # its transient
-                self.monitor.restart(self.stepper.time_s + self._settle_s, continuous=True)
+            if self.monitor is not None and old is not None:                # the transient
+                self.monitor.restart(self._settled_s(), continuous=True)   # still settling
         elif self.monitor is not None and restarted:
             # another operating condition: blocks after its transient, NA4's own ensemble, on
             # a finer grid when the gear may now turn slower than the present one holds
             # (live_views.monitor_points), the revolutions counted on
             self.monitor.restart(
-                self.stepper.time_s + self._settle_s, continuous=True,
+                self._settled_s(), continuous=True,
                 points=max(self.monitor.points, live_views.monitor_points(cfg, speed)))
         if changed("channels"):
             self._select(integrate.selected_channels(cfg["channels"]))
@@ -182,6 +184,19 @@ class SensorStream:
         self._faults = {"faults": faults.describe(present),
                         **{f"condition_{gear}": faults.condition(present, gear)
                            for gear in faults.GEARS}}
+
+    def _settled_s(self) -> float:
+        """When the monitor's blocks may start (s) for a monitor (re)started now: a settling
+        time after the latest of the run's start, the last live change of the operating
+        conditions and the running profiles' last step before now (``operating.profile_steps``,
+        as ``_monitor_rows`` finds them): a live ``monitor_*`` change let blocks start within
+        such a transient (an outside review).
+        """
+        now, period = self.stepper.time_s, 1.0 / self.sample_rate_hz
+        steps = [t for p in (self.stepper.speed_profile, self.stepper.load_profile)
+                 for t in operating.profile_steps(p, now - self._settle_s - period,
+                                                  now + period, self._settle_s) if t <= now]
+        return max([self._changed_s, *steps]) + self._settle_s
 
     def _select(self, names: tuple[str, ...]) -> None:
         """Publish only the channels ``names`` (the ``channels`` parameter): the waveform's
