@@ -582,14 +582,22 @@ def test_a_live_monitor_change_keeps_the_wait_for_a_transient(change, transient)
 
 
 @needs_angle
-def test_a_monitor_switched_on_within_a_run_counts_from_the_runs_start():
+@pytest.mark.parametrize("first", [0, 2])         # off from the start; on, then off at 0.3 s
+def test_a_monitor_switched_on_within_a_run_counts_from_the_runs_start(first):
     """monitor_revolutions 0 -> 2 at 0.5 s (25 rev/s): the new monitor's first block starts at
     the first whole revolution after its settling time (from t = 0), numbered from the run's
-    start as a monitor running from it numbers it (an outside review: from 1 again)."""
+    start as a monitor running from it numbers it (an outside review: from 1 again), whether
+    the monitor was off from the start or switched off at 0.3 s (the stream then counts on
+    from the old monitor's angle)."""
     from gear_vibration_sim.monitoring import FIELDS
 
-    stream = SensorStream(params.updated(CFG, {"monitor_revolutions": 0}))
-    _run(stream, 25)
+    stream = SensorStream(params.updated(CFG, {"monitor_revolutions": first}))
+    if first:
+        _run(stream, 15)
+        stream.update(params.updated(stream.cfg, {"monitor_revolutions": 0}))
+        _run(stream, 10, first=16)
+    else:
+        _run(stream, 25)
     assert stream.monitor is None
     stream.update(params.updated(stream.cfg, {"monitor_revolutions": 2}))
     after = [dict(zip(FIELDS, m.message.data, strict=True))

@@ -122,6 +122,15 @@ class BlockMonitor:
         self._turned = np.zeros(0) if turned_rad is None else np.array([float(turned_rad)])
 
     @property
+    def turned_rad(self) -> float | None:
+        """The unwrapped angle (rad) of the last sample fed (before any, ``turned_rad`` as
+        given; None: neither): what a monitor built to follow this one takes as its
+        ``turned_rad``.
+        """
+        last = self._angle[-1:] if self._angle.size else self._turned
+        return float(last[0]) if last.size else None
+
+    @property
     def buffered_samples(self) -> int:
         """Samples held for the block in progress (at most one block plus the last chunk fed
         and the margins: the memory of a monitor does not grow with the run).

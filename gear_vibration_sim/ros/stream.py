@@ -135,7 +135,8 @@ class SensorStream:
         # channel not yet behind a block
         self._clipped_runs = (np.zeros(0), np.zeros(0))
         self.monitor: BlockMonitor | None = None   # the condition indicators' (None: off)
-        self._turned_rad: float | None = None        # the driving angle emitted, unwrapped
+        # the driving angle emitted, unwrapped, while no monitor keeps it (BlockMonitor.turned_rad)
+        self._turned_rad: float | None = None
         self._changed_s = 0.0     # the last live change of the operating conditions (s)
         self._fed_s = -math.inf                      # the time of the last sample emitted
         self._recent = live_views.RecentSamples(round(self.sample_rate_hz))
@@ -166,6 +167,8 @@ class SensorStream:
                                  points=live_views.monitor_points(cfg, speed),
                                  revolutions=cfg["monitor_revolutions"])
         elif changed("monitor_revolutions", "monitor_settle_time_constants"):
+            if self.monitor is not None:              # switched off: its count goes on here
+                self._turned_rad = self.monitor.turned_rad
             self.monitor = live_views.driving_gear_monitor(cfg, integrate.CHANNELS,
                                                            self.stepper.system, speed,
                                                            self._turned_rad)
@@ -333,14 +336,14 @@ class SensorStream:
                 rows[:, self._view_columns], self._view), t_ns))
         vibration = rows[:, CHANNEL[VIEW[0]]]
         self._recent.push(vibration)
-        angle = rows[:, CHANNEL[live_views.MONITOR_ANGLE]]   # a monitor switched on later
-        turned = np.unwrap(angle if self._turned_rad is None else np.concatenate(  # counts on
-            ([self._turned_rad], angle)))
-        self._turned_rad = float(turned[-1])
         if self.monitor is not None:
             self._note_clipping(rows[:, CHANNEL["time_s"]], vibration)
             for block in self._monitor_rows(self.monitor, rows, vibration):
                 out.extend(self._indicators(block, t_ns))
+        else:               # the revolutions counted on for a monitor switched on later
+            angle = rows[:, CHANNEL[live_views.MONITOR_ANGLE]]
+            self._turned_rad = float(np.unwrap(angle if self._turned_rad is None else
+                                               np.concatenate(([self._turned_rad], angle)))[-1])
         self._fed_s = float(rows[-1, CHANNEL["time_s"]])
         if self._sends_clock:
             out.append(Outgoing("/clock", messages.clock(t_ns), t_ns))
