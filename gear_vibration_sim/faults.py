@@ -214,6 +214,10 @@ class Faults:
         return self
 
 
+ECCENTRICITIES = ("eccentricity_driving_m", "eccentricity_driven_m")
+"""The two eccentricity fields, bounded together (:meth:`Faults.checked`)."""
+
+
 def gear_limit(name: str, cfg: Mapping[str, Any]) -> str | None:
     """What the gears of ``cfg`` allow the fault field ``name``, where it is less than its
     schema range (a tooth index below the gear's teeth, a crack within the tooth, 0.1 module of
@@ -240,9 +244,6 @@ def gear_limit(name: str, cfg: Mapping[str, Any]) -> str | None:
     return None
 
 
-ECCENTRICITIES = ("eccentricity_driving_m", "eccentricity_driven_m")
-
-
 def _eccentricity_limit(name: str, cfg: Mapping[str, Any]) -> str | None:
     """:func:`gear_limit` of an eccentricity: at most :data:`MAX_DEVIATION_MODULES` modules
     and, with the other gear's, below the contact shift that overlaps two pairs
@@ -255,14 +256,14 @@ def _eccentricity_limit(name: str, cfg: Mapping[str, Any]) -> str | None:
     except (KeyError, TypeError, ValueError, GearVibrationError):
         return None
     modules = MAX_DEVIATION_MODULES * pair.module_m
-    overlap = eccentric_overlap_m(pair) - mate
-    if modules < overlap:
+    shift = eccentric_overlap_m(pair)
+    if modules < shift - mate:
         return f"{name} ≤ {modules:g} m ({MAX_DEVIATION_MODULES:g} module)"
-    if overlap <= 0:
+    if shift - mate <= 0:
         return None                   # the mate's alone is refused, naming the mate
-    return (f"{name} < {inside(overlap, 'high')} m: with {other} = {mate:g} m, below the "
-            f"contact shift {inside(eccentric_overlap_m(pair), 'high')} m that brings the "
-            "next tooth pair into contact before the last leaves")
+    return (f"{name} < {inside(shift - mate, 'high')} m: with {other} = {mate:g} m, below the "
+            f"contact shift {inside(shift, 'high')} m that brings the next tooth pair into "
+            "contact before the last leaves")
 
 
 KINDS = ("crack", "spall", "breakage", "wear", "eccentricity", "accuracy")
