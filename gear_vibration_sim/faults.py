@@ -433,6 +433,28 @@ def acting_fields(cfg: Mapping[str, Any]) -> tuple[tuple[str, Any], ...]:
                  for p in FIELDS if p.name.startswith(f"{kind}_") and acts(p.name))
 
 
+def replaced(old: Mapping[str, Any], new: Mapping[str, Any]) -> bool:
+    """Whether going from configuration ``old`` to ``new`` puts other gears in, rather than
+    lets damage grow on the running ones: a fault of ``old`` (:func:`acting_fields`) gone,
+    smaller in a size of :data:`SIZE_FIELDS` or elsewhere (its gear, tooth, crack angle, spall
+    centre or eccentricity phase changed), or the teeth's accuracy changed at all (grade, seed
+    or gear: how the gears were made, not damage). A fault appearing or growing in place is
+    damage. NA4's ensemble is the run of one gear set (Zakrajsek 1993) and starts afresh at a
+    replacement (``ros.stream``, ``cli.monitor``).
+    """
+    before, after = dict(acting_fields(old)), dict(acting_fields(new))
+    sizes = {f for kind, fields in SIZE_FIELDS.items() if kind != "accuracy" for f in fields}
+
+    def accuracy(fields: dict[str, Any]) -> dict[str, Any]:
+        return {n: v for n, v in fields.items() if n.startswith("accuracy_")}
+
+    if accuracy(before) != accuracy(after):
+        return True
+    return any(name not in after
+               or (after[name] < value if name in sizes else after[name] != value)
+               for name, value in before.items() if not name.startswith("accuracy_"))
+
+
 # --- root crack ------------------------------------------------------------------------------
 def root_half_thickness_m(tooth: Tooth) -> float:
     """Half thickness h_r (m) of an external tooth at its root circle: r_b sin(alpha_2) on the

@@ -698,6 +698,37 @@ def test_blocks_restart_at_a_recorded_live_change(tmp_path, capsys, channels, ra
     np.testing.assert_allclose(a["na4"][after], np.mean(a["na4"][before]), rtol=0.02)
 
 
+def test_other_gears_put_in_live_start_na4s_ensemble_afresh(tmp_path, capsys):
+    """A recording of ISO class 6 teeth set live to class 0 at 0.6 s (other gears,
+    faults.replaced): no block spans the change, the first after it starts a settling time
+    later (the housing accelerometer's), and NA4 against the new gears' own residual reads
+    near the Gaussian 3 as their FM4 does (perfect teeth: a near-Gaussian residue, each
+    block's estimate spread by sqrt(24/1024) = 0.15); with the class 6 ensemble kept it read
+    1e-15 to 5e-15 (an outside review of the node's monitor). A crack set live is damage:
+    nothing is cut for it."""
+    pytest.importorskip("rclpy")
+    from test_operating import record_with_change
+
+    cfg = params.updated(params.defaults(), {"accuracy_grade": 6})
+    path, out = tmp_path / "run.mcap", tmp_path / "out.csv"
+    changed_at = record_with_change(path, cfg, {"accuracy_grade": 0}, 31, 100)
+    assert main(["monitor", str(path), "--gear", "driving", "--revolutions", "5",
+                 "--out", str(out)]) == 0
+    assert (f"other gears are put in at {changed_at:.6f} s (a live change of accuracy_grade)"
+            in capsys.readouterr().err)
+    a = table(out)
+    settle_s = settling_time_s(cfg, housing=True)
+    before, after = a["end_s"] <= changed_at, a["start_s"] >= changed_at + settle_s
+    assert np.all(before | after) and np.count_nonzero(after) >= 3
+    assert np.all((a["na4"][after] > 2.4) & (a["na4"][after] < 3.6)), a["na4"]
+    assert abs(np.mean(a["na4"][after]) - np.mean(a["fm4"][after])) < 0.3, a
+    cracked = tmp_path / "cracked.mcap"
+    record_with_change(cracked, params.defaults(), {"crack_depth_m": 1e-3}, 31, 40)
+    assert main(["monitor", str(cracked), "--gear", "driving", "--revolutions", "5",
+                 "--out", str(out)]) == 0
+    assert "put in" not in capsys.readouterr().err
+
+
 def test_a_mates_fault_added_live_is_noted_too(tmp_path, capsys):
     """A crack grown live on the driven gear of a recording that started healthy: the blocks
     of the driving gear keep the driven gear's content from then on, which the note says

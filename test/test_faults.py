@@ -465,6 +465,48 @@ def test_a_series_changes_the_fault_when_a_present_fault_differs_at_all():
     assert F.changes_the_fault(eccentric, "eccentricity_phase_driving_deg", [0.0, 90.0])
 
 
+CRACKED = {"crack_depth_m": 1e-3, "crack_tooth": 3}
+SPALLED = {"spall_length_m": 1e-3, "spall_width_ratio": 0.3}
+ECCENTRIC = {"eccentricity_driving_m": 1e-5, "eccentricity_phase_driving_deg": 30.0}
+
+
+@pytest.mark.parametrize("old, change, other_gears", [
+    ({}, CRACKED, False),                                   # a crack starts
+    (CRACKED, {"crack_depth_m": 2e-3}, False),              # and grows
+    (CRACKED, {"crack_depth_m": 0.5e-3}, True),             # shrinks: another gear
+    (CRACKED, {"crack_depth_m": 0.0}, True),                # gone: repaired
+    (CRACKED, {"crack_tooth": 4}, True),                    # on another tooth
+    (CRACKED, {"crack_angle_deg": 30.0}, True),
+    (CRACKED, {"crack_gear": "driven"}, True),
+    ({}, {"crack_tooth": 4}, False),                        # a place without a crack: nothing
+    (SPALLED, {"spall_width_ratio": 0.6, "spall_length_m": 2e-3}, False),
+    (SPALLED, {"spall_width_ratio": 0.0}, True),
+    (SPALLED, {"spall_center_m": 1e-4}, True),              # a pit elsewhere on the flank
+    ({"breakage_ratio": 0.2}, {"breakage_ratio": 0.3, "crack_depth_m": 1e-3}, False),
+    ({"wear_depth_driving_m": 1e-5}, {"wear_depth_driven_m": 1e-6}, False),
+    ({"wear_depth_driving_m": 1e-5}, {"wear_depth_driving_m": 5e-6}, True),
+    (ECCENTRIC, {"eccentricity_driving_m": 2e-5}, False),
+    (ECCENTRIC, {"eccentricity_phase_driving_deg": -330.0}, False),  # the same angle
+    (ECCENTRIC, {"eccentricity_phase_driving_deg": 60.0}, True),     # mounted otherwise
+    ({}, {"eccentricity_phase_driving_deg": 60.0}, False),
+    ({}, {"accuracy_grade": 6}, True),                      # gears made otherwise
+    ({"accuracy_grade": 6}, {"accuracy_seed": 1}, True),
+    ({"accuracy_grade": 6}, {"accuracy_gear": "driven"}, True),
+    ({"accuracy_grade": 6}, {"accuracy_grade": 0}, True),
+    ({}, {"accuracy_seed": 1}, False),                      # a seed without a grade: nothing
+    ({"accuracy_grade": 6}, CRACKED, False),
+])
+def test_a_change_replaces_the_gears_unless_damage_appears_or_grows_in_place(old, change,
+                                                                           other_gears):
+    """faults.replaced, where NA4's ensemble starts afresh: a fault that appears or grows in
+    place is damage on the running gears; one that shrinks, goes or moves, and any change of
+    the teeth's accuracy, puts other gears in. Changes of fields that make no fault change
+    nothing."""
+    before = {**params.defaults(), **old}
+    assert F.replaced(before, {**before, **change}) is other_gears
+    assert not F.replaced(before, before)
+
+
 @pytest.mark.parametrize("name, value", [("crack_gear", "sun"), ("crack_tooth", -1),
                                          ("crack_depth_m", -1e-3), ("crack_angle_deg", 95.0),
                                          ("spall_width_ratio", 1.0), ("breakage_ratio", 1.5),

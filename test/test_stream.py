@@ -463,21 +463,27 @@ def test_the_monitor_grid_holds_the_slowest_speed_of_the_run():
 
 
 @needs_angle
-def test_a_live_load_change_restarts_the_blocks_after_its_transient_and_a_fault_change_not():
-    """A live load change (100 -> 300 N·m) is another operating condition: the monitor's
-    blocks after it are those that the samples from the change alone give, from a settling
-    time after it (the step's transient stays out) with NA4's own ensemble, the revolutions
-    counted from the run's start (monitor_signal of those samples on the run's unwrapped
-    angle: a second run of the same pipeline). A live crack later changes no operating
-    condition: the blocks go on, the same second run's, NA4 trending the fault. Each block is
-    labelled with the load it ran at."""
+@pytest.mark.parametrize("start, change", [({}, {"load_torque_nm": 300.0}),
+                                           ({"accuracy_grade": 6}, {"accuracy_grade": 0})],
+                         ids=["load", "other_gears"])
+def test_a_live_change_restarts_the_blocks_after_its_transient_and_a_growing_fault_not(
+        start, change):
+    """A live load change (100 -> 300 N·m: another operating condition) or other gears put in
+    (ISO class 6 teeth, then class 0: faults.replaced): the monitor's blocks after it are those
+    that the samples from the change alone give, from a settling time after it (the transient
+    stays out) with NA4's own ensemble, the revolutions counted from the run's start
+    (monitor_signal of those samples on the run's unwrapped angle: a second run of the same
+    pipeline). A live crack later is damage on the running gears: the blocks go on, the same
+    second run's, NA4 trending the fault. Each block is labelled with the load it ran at. With
+    the class 6 ensemble kept (an outside review), the perfect teeth's NA4 read 0.32, then
+    1e-15 to 5e-15, against 2.6-3.2 for their near-Gaussian residue."""
     from gear_vibration_sim.monitoring import FIELDS, monitor_signal
     from gear_vibration_sim.ros import live_views
 
-    stream = SensorStream(params.updated(CFG, {"monitor_revolutions": 2}))
+    stream = SensorStream(params.updated(CFG, {"monitor_revolutions": 2, **start}))
     out = _run(stream, 25)
     change_s = stream.stepper.time_s
-    stream.update(params.updated(stream.cfg, {"load_torque_nm": 300.0}))
+    stream.update(params.updated(stream.cfg, change))
     since = _run(stream, 40, first=26)
     stream.update(params.updated(stream.cfg, {"crack_depth_m": 1e-3}))
     since += _run(stream, 20, first=66)
@@ -497,10 +503,14 @@ def test_a_live_load_change_restarts_the_blocks_after_its_transient_and_a_fault_
     # the first whole revolution after the transient, counted from the run's start (25 rev/s)
     assert live[0]["start_s"] >= change_s + settle_s
     assert live[0]["first_revolution"] == math.ceil((change_s + settle_s) * 25.0)
-    assert [v["load_torque_nm"] for v in live] == pytest.approx([300.0] * len(live))
+    assert [v["load_torque_nm"] for v in live] == pytest.approx(
+        [change.get("load_torque_nm", 100.0)] * len(live))
     for values, block in zip(live, alone[:len(live)], strict=True):
         np.testing.assert_allclose([values[n] for n in FIELDS], block.values(), rtol=1e-9,
                                    atol=1e-12)     # speed_variation: round-off of 0
+    if "accuracy_grade" in change:     # the healthy blocks before the crack's
+        healthy = [v["na4"] for v in live if v["end_s"] <= change_s + 40 * TICK_S]
+        assert len(healthy) >= 8 and all(2.0 < v < 4.5 for v in healthy), healthy
 
 
 @needs_angle

@@ -49,7 +49,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from gear_vibration_sim import params
+from gear_vibration_sim import faults, params
 from gear_vibration_sim.cli.common import add_param_options, atomic_output, require_suffix
 from gear_vibration_sim.errors import GearVibrationError, ParameterError, require_finite
 from gear_vibration_sim.integrate import (
@@ -360,12 +360,21 @@ def cut_at_condition_steps(run: Run, cfg: dict[str, Any], angle: np.ndarray,
     # wrapped
     angle = np.unwrap(angle) if np.all(np.isfinite(angle)) else angle.copy()
     live = {t for t, _ in changes}
-    for step_s in condition_steps(cfg, changes, float(time_s[0]), float(time_s[-1]),
-                                  settle_s, run.profiles_start_s):
+    steps = {step_s: "the speed or load steps at {:.6f} s ({})".format(
+                 step_s, "a live change" if step_s in live else "the configuration")
+             for step_s in condition_steps(cfg, changes, float(time_s[0]), float(time_s[-1]),
+                                           settle_s, run.profiles_start_s)}
+    configs = itertools.accumulate((values for _, values in changes),
+                                   lambda c, v: {**c, **v}, initial=dict(cfg))
+    for (change_s, values), (old, new) in zip(changes, itertools.pairwise(configs),
+                                              strict=True):
+        if time_s[0] < change_s < time_s[-1] and faults.replaced(old, new):
+            steps.setdefault(change_s, f"other gears are put in at {change_s:.6f} s (a live "
+                                       f"change of {', '.join(values)})")
+    for step_s in sorted(steps):
         angle[min(int(np.searchsorted(time_s, step_s)), angle.size - 1)] = np.nan
-        print(f"gear-vibration-sim monitor: note: the speed or load steps at {step_s:.6f} s "
-              f"({'a live change' if step_s in live else 'the configuration'}): no block "
-              f"spans it, the next starts {settle_s:.4g} s after it", file=sys.stderr)
+        print(f"gear-vibration-sim monitor: note: {steps[step_s]}: no block spans it, the next "
+              f"starts {settle_s:.4g} s after it", file=sys.stderr)
     return angle
 
 
@@ -415,7 +424,7 @@ def block_length(configs: Sequence[dict[str, Any]], pair: GearPair, gear: str,
     ``said`` (a dataset's runs share them): the TSA then keeps that content, reduced only as
     the average over the block's revolutions does (~1/√N), beside this gear's.
     """
-    from gear_vibration_sim import faults, mesh
+    from gear_vibration_sim import mesh
 
     teeth = pair.teeth_1 if gear == "driving" else pair.teeth_2
     hunting = mesh.hunting_cycles(pair) // teeth

@@ -137,7 +137,7 @@ class SensorStream:
         self.monitor: BlockMonitor | None = None   # the condition indicators' (None: off)
         # the driving angle emitted, unwrapped, while no monitor keeps it (BlockMonitor.turned_rad)
         self._turned_rad: float | None = None
-        self._changed_s = 0.0     # the last live change of the operating conditions (s)
+        self._changed_s = 0.0     # the last live change that restarts the blocks (s)
         self._fed_s = -math.inf                      # the time of the last sample emitted
         self._recent = live_views.RecentSamples(round(self.sample_rate_hz))
         self._views(self.cfg)
@@ -149,7 +149,9 @@ class SensorStream:
         def changed(*names: str) -> bool:
             return old is None or any(cfg[n] != old[n] for n in names)
 
-        restarted = old is not None and profiles.restarts(old, cfg)
+        # another operating condition, or other gears (a fault gone, shrunk or moved, the
+        # teeth's accuracy changed): blocks after the transient, with NA4's own ensemble
+        restarted = old is not None and (profiles.restarts(old, cfg) or faults.replaced(old, cfg))
         if restarted:
             self._changed_s = self.stepper.time_s
         speed = self.stepper.speed_profile
@@ -175,8 +177,7 @@ class SensorStream:
             if self.monitor is not None and old is not None:                # the transient
                 self.monitor.restart(self._settled_s(), continuous=True)   # still settling
         elif self.monitor is not None and restarted:
-            # another operating condition: blocks after its transient, NA4's own ensemble, on
-            # a finer grid when the gear may now turn slower than the present one holds
+            # on a finer grid when the gear may now turn slower than the present one holds
             # (live_views.monitor_points), the revolutions counted on
             self.monitor.restart(
                 self._settled_s(), continuous=True,
@@ -191,7 +192,8 @@ class SensorStream:
     def _settled_s(self) -> float:
         """When the monitor's blocks may start (s) for a monitor (re)started now: a settling
         time after the latest of the run's start, the last live change of the operating
-        conditions and the running profiles' last step before now (``operating.profile_steps``,
+        conditions or of the gears (``faults.replaced``) and the running profiles' last step
+        before now (``operating.profile_steps``,
         as ``_monitor_rows`` finds them): a live ``monitor_*`` change let blocks start within
         such a transient (an outside review).
         """
