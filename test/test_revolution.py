@@ -188,10 +188,39 @@ def test_on_perfect_teeth_breakage_lifts_fm4_na4_and_grows_the_sidebands():
     """A tooth broken by 10, 25, 50 % of its addendum: the sidebands grow at every step and FM4,
     NA4 stand far above the healthy gear's; their growth is not monotonic (measured 7.7, 8.6,
     7.4): FM4 measures how peaked the residual is, and the single-contact stretch the broken
-    tip leaves (docs/faults.md, "Signatures") widens with the ratio."""
+    tip leaves widens with the ratio (over 5-85 % FM4 stays at 7.3-8.6 while the housing
+    modes' ringing interferes with tau: docs/faults.md, "Signatures")."""
     found = _series(0, "breakage")
     assert np.all(np.diff(found[:, 2]) > 0), found
     assert np.all(found[1:, :2] > 1.8 * found[0, :2]), found
+
+
+def test_the_breakages_sidebands_are_the_spectrum_of_its_early_exit():
+    """The broken tooth leaves contact early by tau = (s_end - s_end') / (omega_1 r_b1), its
+    tip circle's loss along the line of action at the base circle's speed
+    (faults.contact_interval; 0.07 ms at 5 %, 1.24 ms at 80 %): the mesh stiffness then differs
+    from the healthy mesh's by a rectangle of duration tau once per revolution, whose spectrum
+    near the mesh frequency f_z goes as |sin(pi f_z tau)|. So the sidebands at GMF +- k
+    f_driving (perfect teeth) follow C |sin(pi f_z tau)| with the one scale C, within 12 %
+    from 5 to 80 % of the addendum (measured 0.91-1.05), and peak where f_z tau = 1/2 (at
+    1500 rpm 1.05 ms, 70 % of the addendum), not at the largest ratio below the contact
+    gap (82 %): they grow with the ratio up to there (docs/faults.md, "Signatures")."""
+    from gear_vibration_sim import faults
+
+    cfg = params.updated(params.defaults(), _script().OPERATING_POINT)
+    pair = GearPair.from_config(cfg)
+    base_speed_m_s = 2 * np.pi * cfg["speed_rpm"] / 60.0 * pair.base_radius_1_m
+    mesh_hz = pair.teeth_1 * cfg["speed_rpm"] / 60.0
+    ratios = np.array([0.05, 0.1, 0.25, 0.35, 0.5, 0.6, 0.7, 0.8])
+    tau = np.array([(pair.s_end_m - faults.contact_interval(
+        pair, faults.Faults(breakage_tooth=5, breakage_ratio=r), 5, 0)[1]) / base_speed_m_s
+        for r in ratios])
+    shape = np.abs(np.sin(np.pi * mesh_hz * tau))
+    found = np.array([_script().signature(0, (("breakage_tooth", 5), ("breakage_ratio", r)))[2]
+                      for r in ratios])
+    scale = np.sum(shape * found) / np.sum(shape ** 2)
+    assert np.all(np.abs(found / (scale * shape) - 1) < 0.12), found / (scale * shape)
+    assert ratios[np.argmax(found)] == 0.7 == ratios[np.argmax(shape)], found
 
 
 @pytest.mark.parametrize("fault", ["spall", "breakage"])
