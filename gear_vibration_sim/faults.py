@@ -406,7 +406,14 @@ def one_angle(name: str, values: Iterable[Any]) -> bool:
     if not name.startswith("eccentricity_phase_"):
         return False
     angles = [float(v) for v in values]
-    return len({v % 360.0 for v in angles}) < len(set(angles))
+    return len({turn_deg(v) for v in angles}) < len(set(angles))
+
+
+def turn_deg(angle_deg: float) -> float:
+    """``angle_deg`` (deg) as the angle in [0, 360) it is, rounded to 1e-9 deg: −329.9 and
+    30.1 are one (−329.9 % 360 = 30.100000000000023).
+    """
+    return round(float(angle_deg) % 360.0, 9) % 360.0
 
 
 ONE_ANGLE = "distinct angles: two of these are one, a whole number of turns apart"
@@ -416,8 +423,8 @@ ONE_ANGLE = "distinct angles: two of these are one, a whole number of turns apar
 def acting_fields(cfg: Mapping[str, Any]) -> tuple[tuple[str, Any], ...]:
     """(name, value) of the fault fields of ``cfg`` that act: those of each kind present
     (:func:`labels`), a gear's eccentricity phase only with its eccentricity, and as an angle
-    in [0, 360) (0 and 360, −90 and 270 are one). Two configurations with the same have the
-    same faults (the labels print 6 digits; these compare exactly).
+    in [0, 360) (:func:`turn_deg`: 0 and 360, −90 and 270 are one). Two configurations with
+    the same have the same faults (the labels print 6 digits; these compare exactly).
     """
     faults = Faults.from_config(cfg)
 
@@ -427,32 +434,59 @@ def acting_fields(cfg: Mapping[str, Any]) -> tuple[tuple[str, Any], ...]:
 
     def value(field: str) -> Any:
         v = getattr(faults, field)
-        return v % 360.0 if field.startswith("eccentricity_phase_") else v
+        return turn_deg(v) if field.startswith("eccentricity_phase_") else v
 
     return tuple((p.name, value(p.name)) for kind in labels(faults)
                  for p in FIELDS if p.name.startswith(f"{kind}_") and acts(p.name))
 
 
-def replaced(old: Mapping[str, Any], new: Mapping[str, Any]) -> bool:
-    """Whether going from configuration ``old`` to ``new`` puts other gears in, rather than
-    lets damage grow on the running ones: a fault of ``old`` (:func:`acting_fields`) gone,
-    smaller in a size of :data:`SIZE_FIELDS` or elsewhere (its gear, tooth, crack angle, spall
-    centre or eccentricity phase changed), or the teeth's accuracy changed at all (grade, seed
-    or gear: how the gears were made, not damage). A fault appearing or growing in place is
-    damage. NA4's ensemble is the run of one gear set (Zakrajsek 1993) and starts afresh at a
-    replacement (``ros.stream``, ``cli.monitor``).
+def replacement(old: Mapping[str, Any], new: Mapping[str, Any]) -> tuple[str, ...]:
+    """The fault fields whose change from configuration ``old`` to ``new`` puts other gears in,
+    rather than lets damage grow on the running ones (empty: the same gears): a fault of
+    ``old`` (:func:`acting_fields`) gone, smaller in a size of :data:`SIZE_FIELDS` or
+    elsewhere (its gear, tooth, crack angle or eccentricity phase changed; a spall that no
+    longer covers all of its old pit, :func:`spall_interval`, on one tooth, at least as
+    wide), or the teeth's accuracy changed at all (grade, seed or gear: how the gears were
+    made). A fault that appears or grows in place is damage, an eccentricity too (a shaft's
+    bend, a bearing's wear). NA4's ensemble is the run of one gear set (Zakrajsek 1993) and
+    starts afresh at a replacement (``ros.stream``, ``cli.monitor``). Parameters beside the
+    faults (the flanks' fractal topography, the transmission error) act alike on every tooth:
+    mesh-periodic content, which a TSA's regular part holds.
     """
     before, after = dict(acting_fields(old)), dict(acting_fields(new))
     sizes = {f for kind, fields in SIZE_FIELDS.items() if kind != "accuracy" for f in fields}
 
-    def accuracy(fields: dict[str, Any]) -> dict[str, Any]:
-        return {n: v for n, v in fields.items() if n.startswith("accuracy_")}
+    def kind(name: str) -> str:
+        return next(k for k in KINDS if name.startswith(f"{k}_"))
 
-    if accuracy(before) != accuracy(after):
-        return True
-    return any(name not in after
-               or (after[name] < value if name in sizes else after[name] != value)
-               for name, value in before.items() if not name.startswith("accuracy_"))
+    def kept(name: str, value: Any) -> bool:
+        if name.startswith("spall_"):
+            return _spall_within(old, new)
+        if name not in after:
+            return False
+        return after[name] >= value if name in sizes else after[name] == value
+
+    accuracy = {n: v for n, v in before.items() if kind(n) == "accuracy"}
+    replaced = {"accuracy"} if accuracy != {n: v for n, v in after.items()
+                                             if kind(n) == "accuracy"} else set()
+    replaced |= {kind(n) for n, v in before.items() if kind(n) != "accuracy" and not kept(n, v)}
+    return tuple(p.name for p in FIELDS if kind(p.name) in replaced
+                 and old.get(p.name, p.default) != new.get(p.name, p.default))
+
+
+def _spall_within(old: Mapping[str, Any], new: Mapping[str, Any]) -> bool:
+    """Whether the spall of ``new`` covers all of ``old``'s (both present): on the same gear
+    and tooth, at least as wide, its stretch of the line of action (:func:`spall_interval`,
+    each of its own pair) reaching over the old one's both ends (to a picometre of round-off):
+    a pit grown in place, on either side.
+    """
+    a, b = Faults.from_config(old), Faults.from_config(new)
+    if (not b.has_spall or (a.spall_gear, a.spall_tooth) != (b.spall_gear, b.spall_tooth)
+            or b.spall_width_ratio < a.spall_width_ratio):
+        return False
+    lo, hi = spall_interval(GearPair.from_config(old), a)
+    lo_new, hi_new = spall_interval(GearPair.from_config(new), b)
+    return lo_new <= lo + 1e-12 and hi_new >= hi - 1e-12
 
 
 # --- root crack ------------------------------------------------------------------------------

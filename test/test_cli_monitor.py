@@ -699,23 +699,26 @@ def test_blocks_restart_at_a_recorded_live_change(tmp_path, capsys, channels, ra
 
 
 def test_other_gears_put_in_live_start_na4s_ensemble_afresh(tmp_path, capsys):
-    """A recording of ISO class 6 teeth set live to class 0 at 0.6 s (other gears,
-    faults.replaced): no block spans the change, the first after it starts a settling time
-    later (the housing accelerometer's), and NA4 against the new gears' own residual reads
-    near the Gaussian 3 as their FM4 does (perfect teeth: a near-Gaussian residue, each
-    block's estimate spread by sqrt(24/1024) = 0.15); with the class 6 ensemble kept it read
-    1e-15 to 5e-15 (an outside review of the node's monitor). A crack set live is damage:
-    nothing is cut for it."""
+    """A recording of ISO class 6 teeth set live to class 0 at 0.6 s, the load stepped with
+    them (other gears, faults.replacement, and another operating condition): no block spans
+    the change, one note names both, the first block after it starts a settling time later
+    (the housing accelerometer's), and NA4 against the new gears' own residual reads near the
+    Gaussian 3 as their FM4 does (perfect teeth: a near-Gaussian residue, each block's
+    estimate spread by sqrt(24/1024) = 0.15); with the class 6 ensemble kept, the grade
+    change alone read 1e-15 to 5e-15 (an outside review of the node's monitor). A crack set
+    live is damage: nothing is cut for it."""
     pytest.importorskip("rclpy")
     from test_operating import record_with_change
 
     cfg = params.updated(params.defaults(), {"accuracy_grade": 6})
     path, out = tmp_path / "run.mcap", tmp_path / "out.csv"
-    changed_at = record_with_change(path, cfg, {"accuracy_grade": 0}, 31, 100)
+    changed_at = record_with_change(path, cfg, {"accuracy_grade": 0, "load_torque_nm": 150.0},
+                                    31, 100)
     assert main(["monitor", str(path), "--gear", "driving", "--revolutions", "5",
                  "--out", str(out)]) == 0
-    assert (f"other gears are put in at {changed_at:.6f} s (a live change of accuracy_grade)"
-            in capsys.readouterr().err)
+    assert (f"the speed or load steps at {changed_at:.6f} s (a live change) and other gears "
+            f"are put in at {changed_at:.6f} s (a live change of accuracy_grade): no block "
+            "spans it" in capsys.readouterr().err)
     a = table(out)
     settle_s = settling_time_s(cfg, housing=True)
     before, after = a["end_s"] <= changed_at, a["start_s"] >= changed_at + settle_s

@@ -467,7 +467,7 @@ def test_a_series_changes_the_fault_when_a_present_fault_differs_at_all():
 
 CRACKED = {"crack_depth_m": 1e-3, "crack_tooth": 3}
 SPALLED = {"spall_length_m": 1e-3, "spall_width_ratio": 0.3}
-ECCENTRIC = {"eccentricity_driving_m": 1e-5, "eccentricity_phase_driving_deg": 30.0}
+ECCENTRIC = {"eccentricity_driving_m": 1e-5, "eccentricity_phase_driving_deg": 30.1}
 
 
 @pytest.mark.parametrize("old, change, other_gears", [
@@ -480,13 +480,20 @@ ECCENTRIC = {"eccentricity_driving_m": 1e-5, "eccentricity_phase_driving_deg": 3
     (CRACKED, {"crack_gear": "driven"}, True),
     ({}, {"crack_tooth": 4}, False),                        # a place without a crack: nothing
     (SPALLED, {"spall_width_ratio": 0.6, "spall_length_m": 2e-3}, False),
+    # 2 mm of profile centred 1.25 mm of path from the pitch point: grown one way (s from
+    # -1.48..1.29 to -1.54..3.49 mm); centred at 1.3 mm it leaves the old pit's first 9 um
+    (SPALLED, {"spall_length_m": 2e-3, "spall_center_m": 1.25e-3}, False),
+    (SPALLED, {"spall_length_m": 2e-3, "spall_center_m": 1.3e-3}, True),
     (SPALLED, {"spall_width_ratio": 0.0}, True),
-    (SPALLED, {"spall_center_m": 1e-4}, True),              # a pit elsewhere on the flank
+    (SPALLED, {"spall_width_ratio": 0.2, "spall_length_m": 2e-3}, True),   # narrower
+    (SPALLED, {"spall_center_m": 1e-4}, True),              # the pit shifted, off its old end
+    (SPALLED, {"spall_center_m": 4e-3}, True),              # a pit elsewhere on the flank
+    (SPALLED, {"spall_tooth": 1}, True),
     ({"breakage_ratio": 0.2}, {"breakage_ratio": 0.3, "crack_depth_m": 1e-3}, False),
     ({"wear_depth_driving_m": 1e-5}, {"wear_depth_driven_m": 1e-6}, False),
     ({"wear_depth_driving_m": 1e-5}, {"wear_depth_driving_m": 5e-6}, True),
     (ECCENTRIC, {"eccentricity_driving_m": 2e-5}, False),
-    (ECCENTRIC, {"eccentricity_phase_driving_deg": -330.0}, False),  # the same angle
+    (ECCENTRIC, {"eccentricity_phase_driving_deg": -329.9}, False),  # the same angle
     (ECCENTRIC, {"eccentricity_phase_driving_deg": 60.0}, True),     # mounted otherwise
     ({}, {"eccentricity_phase_driving_deg": 60.0}, False),
     ({}, {"accuracy_grade": 6}, True),                      # gears made otherwise
@@ -498,13 +505,24 @@ ECCENTRIC = {"eccentricity_driving_m": 1e-5, "eccentricity_phase_driving_deg": 3
 ])
 def test_a_change_replaces_the_gears_unless_damage_appears_or_grows_in_place(old, change,
                                                                            other_gears):
-    """faults.replaced, where NA4's ensemble starts afresh: a fault that appears or grows in
-    place is damage on the running gears; one that shrinks, goes or moves, and any change of
-    the teeth's accuracy, puts other gears in. Changes of fields that make no fault change
-    nothing."""
+    """faults.replacement, where NA4's ensemble starts afresh: a fault that appears or grows
+    in place is damage on the running gears (a spall on either side of its pit); one that
+    shrinks, goes or moves, and any change of the teeth's accuracy, puts other gears in.
+    Changes of fields that make no fault change nothing; an angle a whole turn away is the
+    same to round-off (-329.9 % 360 = 30.100000000000023, an outside review)."""
     before = {**params.defaults(), **old}
-    assert F.replaced(before, {**before, **change}) is other_gears
-    assert not F.replaced(before, before)
+    assert bool(F.replacement(before, {**before, **change})) is other_gears
+    assert F.replacement(before, before) == ()
+
+
+def test_a_replacement_names_the_fields_that_made_it():
+    """Of a change that also grows a crack and steps the load, the fields named are those
+    that put the other gears in (monitor's note lists them)."""
+    before = {**params.defaults(), "accuracy_grade": 6, **SPALLED}
+    change = {"accuracy_grade": 0, "crack_depth_m": 1e-3, "load_torque_nm": 300.0,
+              "spall_tooth": 2}
+    assert F.replacement(before, {**before, **change}) == ("spall_tooth", "accuracy_grade")
+    assert F.one_angle("eccentricity_phase_driving_deg", [30.1, -329.9])
 
 
 @pytest.mark.parametrize("name, value", [("crack_gear", "sun"), ("crack_tooth", -1),

@@ -469,7 +469,7 @@ def test_the_monitor_grid_holds_the_slowest_speed_of_the_run():
 def test_a_live_change_restarts_the_blocks_after_its_transient_and_a_growing_fault_not(
         start, change):
     """A live load change (100 -> 300 N·m: another operating condition) or other gears put in
-    (ISO class 6 teeth, then class 0: faults.replaced): the monitor's blocks after it are those
+    (ISO class 6 teeth, then class 0: faults.replacement): the monitor's blocks after it are those
     that the samples from the change alone give, from a settling time after it (the transient
     stays out) with NA4's own ensemble, the revolutions counted from the run's start
     (monitor_signal of those samples on the run's unwrapped angle: a second run of the same

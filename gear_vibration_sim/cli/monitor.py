@@ -15,7 +15,8 @@ show the angle, cut out: no block spans them), else from the model's true angle
 ``<gear>_angle_rad`` (wrapped to [0, 2π)); ``--true-angle`` uses the true angle even when there
 is a tachometer. The steps of the run's speed and load (its configuration's profiles, an MCAP
 recording's live changes: :func:`cut_at_condition_steps`, which also checks them against the
-run's operating channels ``speed_rpm`` and ``load_torque_nm``) are cut too. The signal
+run's operating channels ``speed_rpm`` and ``load_torque_nm``) are cut too, and so are the
+live changes that put other gears in (``faults.replacement``). The signal
 (``--channel``, by default the best vibration channel the run has, :data:`VIBRATION_CHANNELS`)
 is resampled on that angle and cut into consecutive blocks of ``--revolutions`` whole
 revolutions, from the first whole revolution after the run's start-up transient
@@ -327,14 +328,17 @@ def _nearest_time(time_s: np.ndarray, t: float) -> float:
     return float(time_s[i - 1] if t - time_s[i - 1] < time_s[i] - t else time_s[i])
 
 
-def cut_at_condition_steps(run: Run, cfg: dict[str, Any], angle: np.ndarray,
+def cut_at_condition_steps(run: Run, configs: Sequence[dict[str, Any]], angle: np.ndarray,
                            settle_s: float) -> np.ndarray:
     """``angle`` (unwrapped, so that revolutions count on) with the sample at each step of the
     run's speed or load made unknown (NaN): where its configuration's profiles and an MCAP
     recording's live changes (:attr:`Run.changes`) step
     (``operating.condition_steps``; a ramp or file segment faster than the settling time
-    ``settle_s`` too), so that no block spans an operating condition's change and the next
-    starts after its transient, with NA4's own ensemble (docs/monitoring.md). Where the run's
+    ``settle_s`` too), and at each live change that puts other gears in
+    (``faults.replacement``), so that no block spans an operating condition's change or two
+    gear sets and the next starts after its transient, with NA4's own ensemble
+    (docs/monitoring.md). ``configs``: the run's configuration, then the one after each of
+    its live changes. Where the run's
     operating channels (``integrate.OPERATING_CHANNELS``) depart from what that configuration
     applies (``operating.condition_values``: a CSV without its parameters given, a file of a
     split recording after a live change restarted a profile), stderr says so: the steps there
@@ -343,7 +347,7 @@ def cut_at_condition_steps(run: Run, cfg: dict[str, Any], angle: np.ndarray,
     from gear_vibration_sim.operating import condition_steps, condition_values
 
     time_s = run.column("time_s")
-    changes = list(run.changes)
+    changes, cfg = list(run.changes), configs[0]
     replayed = condition_values(cfg, changes, time_s, run.profiles_start_s)
     for name, applied in zip(OPERATING_CHANNELS, replayed, strict=True):
         if name in run.channels:
@@ -360,21 +364,21 @@ def cut_at_condition_steps(run: Run, cfg: dict[str, Any], angle: np.ndarray,
     # wrapped
     angle = np.unwrap(angle) if np.all(np.isfinite(angle)) else angle.copy()
     live = {t for t, _ in changes}
-    steps = {step_s: "the speed or load steps at {:.6f} s ({})".format(
-                 step_s, "a live change" if step_s in live else "the configuration")
-             for step_s in condition_steps(cfg, changes, float(time_s[0]), float(time_s[-1]),
-                                           settle_s, run.profiles_start_s)}
-    configs = itertools.accumulate((values for _, values in changes),
-                                   lambda c, v: {**c, **v}, initial=dict(cfg))
-    for (change_s, values), (old, new) in zip(changes, itertools.pairwise(configs),
-                                              strict=True):
-        if time_s[0] < change_s < time_s[-1] and faults.replaced(old, new):
-            steps.setdefault(change_s, f"other gears are put in at {change_s:.6f} s (a live "
-                                       f"change of {', '.join(values)})")
+    steps: dict[float, list[str]] = {
+        step_s: [f"the speed or load steps at {step_s:.6f} s "
+                 f"({'a live change' if step_s in live else 'the configuration'})"]
+        for step_s in condition_steps(cfg, changes, float(time_s[0]), float(time_s[-1]),
+                                      settle_s, run.profiles_start_s)}
+    for (change_s, _), old, new in zip(changes, configs[:-1], configs[1:], strict=True):
+        fields = faults.replacement(old, new)
+        if time_s[0] < change_s < time_s[-1] and fields:
+            steps.setdefault(change_s, []).append(
+                f"other gears are put in at {change_s:.6f} s (a live change of "
+                f"{', '.join(fields)})")
     for step_s in sorted(steps):
         angle[min(int(np.searchsorted(time_s, step_s)), angle.size - 1)] = np.nan
-        print(f"gear-vibration-sim monitor: note: {steps[step_s]}: no block spans it, the next "
-              f"starts {settle_s:.4g} s after it", file=sys.stderr)
+        print(f"gear-vibration-sim monitor: note: {' and '.join(steps[step_s])}: no block "
+              f"spans it, the next starts {settle_s:.4g} s after it", file=sys.stderr)
     return angle
 
 
@@ -506,7 +510,7 @@ def indicators(path: Path, args: argparse.Namespace, profile_folder: Path,
               "speed change for once-per-revolution pulses): the angle is not known there and "
               "no block spans it", file=sys.stderr)
     step_settle_s = settling_time_s(cfg, housing=channel == VIBRATION_CHANNELS[0])
-    angle = cut_at_condition_steps(recording, cfg, angle, step_settle_s)
+    angle = cut_at_condition_steps(recording, configs, angle, step_settle_s)
     time_s, x = recording.column("time_s"), recording.column(channel)
     settle_s = step_settle_s
     if after_cut:        # the pulses before the first stretch were cut: a step's transient

@@ -142,13 +142,13 @@ class BlockMonitor:
         """Start a new stretch of blocks: the next starts at the first whole revolution fed at
         or after ``settle_s`` (s; None: the present one), the end of what interrupted them (a
         step's transient), with :data:`MARGIN_SAMPLES` samples before it, and NA4's ensemble
-        starts afresh (its running variance held one operating condition: Zakrajsek 1993, the
-        blocks of a run at one speed and load). The samples fed so far that no block has used
-        are forgotten: those fed next do not continue them (an angle not known in between),
-        unless ``continuous`` (a live change of the operating conditions: the angle, wrapped or
-        not, counts its revolutions on). ``points``: a new grid of angle points per revolution
-        for the blocks from now on, ``revolutions`` a new number of revolutions per block (None:
-        the present ones).
+        starts afresh (its running variance held one operating condition of one gear set:
+        Zakrajsek 1993, the blocks of a run at one speed and load). The samples fed so far that
+        no block has used are forgotten: those fed next do not continue them (an angle not known
+        in between), unless ``continuous`` (a live change of the operating conditions or of the
+        gears: the angle, wrapped or not, counts its revolutions on). ``points``: a new grid of
+        angle points per revolution for the blocks from now on, ``revolutions`` a new number of
+        revolutions per block (None: the present ones).
         """
         if revolutions is not None:
             if int(revolutions) != revolutions or revolutions < 1:

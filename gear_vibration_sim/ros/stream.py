@@ -151,7 +151,8 @@ class SensorStream:
 
         # another operating condition, or other gears (a fault gone, shrunk or moved, the
         # teeth's accuracy changed): blocks after the transient, with NA4's own ensemble
-        restarted = old is not None and (profiles.restarts(old, cfg) or faults.replaced(old, cfg))
+        restarted = old is not None and (profiles.restarts(old, cfg)
+                                     or bool(faults.replacement(old, cfg)))
         if restarted:
             self._changed_s = self.stepper.time_s
         speed = self.stepper.speed_profile
@@ -192,10 +193,9 @@ class SensorStream:
     def _settled_s(self) -> float:
         """When the monitor's blocks may start (s) for a monitor (re)started now: a settling
         time after the latest of the run's start, the last live change of the operating
-        conditions or of the gears (``faults.replaced``) and the running profiles' last step
-        before now (``operating.profile_steps``,
-        as ``_monitor_rows`` finds them): a live ``monitor_*`` change let blocks start within
-        such a transient (an outside review).
+        conditions or of the gears (``faults.replacement``) and the running profiles' last
+        step before now (``operating.profile_steps``, as ``_monitor_rows`` finds them): a live
+        ``monitor_*`` change let blocks start within such a transient (an outside review).
         """
         now, period = self.stepper.time_s, 1.0 / self.sample_rate_hz
         steps = [t for p in (self.stepper.speed_profile, self.stepper.load_profile)
@@ -526,8 +526,10 @@ class SensorStream:
         the run's start); a change of speed, load or their profiles restarts the monitor's
         blocks a settling time later with NA4's own ensemble (``BlockMonitor.restart``: one
         operating condition), the revolutions counted on, on a finer grid when the gear may now
-        turn slower than the present one holds (``live_views.monitor_points``); a fault change
-        keeps both (NA4 trends the fault's growth).
+        turn slower than the present one holds (``live_views.monitor_points``); so does a
+        change that puts other gears in (``faults.replacement``: a fault gone, shrunk or moved,
+        the teeth's accuracy changed); a fault appearing or growing in place keeps both (NA4
+        trends the fault's growth).
         """
         old = dict(self.cfg)
         self.stepper.apply(prepared)
