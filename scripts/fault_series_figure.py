@@ -42,13 +42,17 @@ SEVERITY: dict[str, tuple[tuple[str, dict], ...]] = {
     "spall": tuple((f"{w:g} of the face", {"spall_tooth": 5, "spall_length_m": 2e-3,
                                            "spall_width_ratio": w})
                    for w in (0.25, 0.5, 0.75)),
+    "spall_length": tuple((f"{q * 1e3:g} mm long", {"spall_tooth": 5, "spall_length_m": q,
+                                                    "spall_width_ratio": 0.5})
+                          for q in (0.5e-3, 1e-3, 2e-3)),
     "breakage": tuple((f"{r:g} of the addendum", {"breakage_tooth": 5, "breakage_ratio": r})
                       for r in (0.1, 0.25, 0.5)),
     "eccentricity": tuple((f"{e * 1e6:g} um", {"eccentricity_driving_m": e})
                           for e in (10e-6, 20e-6, 40e-6)),
 }
 """Each fault on driving tooth 5, growing: crack depth, spall width (2 mm long at the pitch
-point), share of the addendum broken off; and the driving gear's eccentricity."""
+point), spall length (over half the face: the crack's 0.5, 1, 2 mm), share of the addendum
+broken off; and the driving gear's eccentricity."""
 
 
 @functools.cache
@@ -200,9 +204,9 @@ def draw_series(out: Path) -> None:
     for ax in axes[-1]:
         ax.set_xticks(range(4), ["healthy", "1", "2", "3"])
     fig.supxlabel("severity step: crack 0.5, 1, 2 mm; spall 25, 50, 75 % of the face (2 mm "
-                  "long); broken 10, 25, 50 % of the addendum; eccentricity 10, 20, 40 um "
-                  "(free gears, and with a drive train of 20 kN*m/rad)",
-                  fontsize="small")
+                  "long) and 0.5, 1, 2 mm long (half the face);\nbroken 10, 25, 50 % of the "
+                  "addendum; eccentricity 10, 20, 40 um (free gears, and with a drive train of "
+                  "20 kN*m/rad)", fontsize="small")
     axes[0, 0].legend(fontsize="small")
     fig.suptitle("Driving tooth 5, 1500 rpm, 100 N*m: housing accelerometer on the "
                  "tachometer, TSA over 31 revolutions")

@@ -152,28 +152,30 @@ def _series(grade: int, fault: str) -> np.ndarray:
     return _script().series(grade, fault)
 
 
-@pytest.mark.parametrize("fault", ["crack", "spall"])
+@pytest.mark.parametrize("fault", ["crack", "spall", "spall_length"])
 def test_on_perfect_teeth_crack_and_spall_raise_fm4_na4_and_sidebands_monotonically(fault):
     """The issue's signature where the tooth's own content does not hide it: perfect teeth
-    (the healthy TSA is sensor noise, FM4 ~ 2.9: Gaussian), the crack deepening 0.5, 1, 2 mm and the
-    spall widening to 25, 50, 75 % of the face: FM4, NA4 and the sidebands at GMF +- k f_driving
-    grow at every step, FM4 and NA4 from ~2.9 to above 6."""
+    (the healthy TSA is sensor noise, FM4 ~ 2.9: Gaussian), the crack deepening 0.5, 1, 2 mm,
+    the spall widening to 25, 50, 75 % of the face and lengthening to 0.5, 1, 2 mm (the
+    crack's series) over half of it: FM4, NA4 and the sidebands at GMF +- k f_driving grow at
+    every step, FM4 and NA4 from ~2.9 to above 6."""
     found = _series(0, fault)
     for column in found.T:
         assert np.all(np.diff(column) > 0), found
     assert np.all(found[1:, :2] > 5.5) and np.all(found[0, :2] < 4.5), found
 
 
-@pytest.mark.parametrize("fault", ["crack", "spall"])
+@pytest.mark.parametrize("fault", ["crack", "spall", "spall_length"])
 def test_with_the_healthy_gears_class_5_teeth_crack_and_spall_raise_fm4_na4_and_sidebands(
         fault):
     """The issue's signature with the healthy gear's per-tooth content: the driven gear of ISO
     class 5 (accuracy_gear 'driven', seed 0, the default), the faulty driving gear's teeth
-    perfect. The driving gear's TSA over the hunting period cancels every order of the driven
-    gear's content (the comb filter's zeros), so FM4, NA4 and the sidebands at
-    GMF +- k f_driving grow at every step, FM4 and NA4 from ~2.4 to above 7. Over seeds 0-7
-    (docs/faults.md, "Signatures") the spall's rise at every step in all 8, the crack's
-    sidebands in all 8 and its FM4 in 6 (it saturates from 0.5 mm on, within 0.03 after it)."""
+    perfect; the crack deepening, the spall widening and lengthening. The driving gear's TSA
+    over the hunting period cancels every order of the driven gear's content (the comb
+    filter's zeros), so FM4, NA4 and the sidebands at GMF +- k f_driving grow at every step,
+    FM4 and NA4 from ~2.4 to above 7. Over seeds 0-7 (docs/faults.md, "Signatures") both
+    spall series' rise at every step in all 8, the crack's sidebands in all 8 and its FM4 in
+    6 (it saturates from 0.5 mm on, within 0.03 after it)."""
     script = _script()
     found = script.series(5, fault, script.MATE)
     for column in found.T:
