@@ -260,9 +260,10 @@ def _trend_limits(values: np.ndarray) -> tuple[float, float] | None:
     if finite.size == 0:
         return None
     lo, hi = float(finite.min()), float(finite.max())
-    middle = 0.5 * (lo + hi)
-    half = max(0.6 * (hi - lo), TREND_SPAN * abs(middle))
-    return (middle - half, middle + half) if half > 0 else None
+    middle = 0.5 * lo + 0.5 * hi            # halves first: no overflow near the largest float
+    half = max(0.6 * hi - 0.6 * lo, TREND_SPAN * abs(middle))
+    top = float(np.finfo(float).max)
+    return ((max(middle - half, -top), min(middle + half, top)) if half > 0 else None)
 
 
 def monitoring_figure(start_s: np.ndarray, end_s: np.ndarray,

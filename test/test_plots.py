@@ -219,3 +219,7 @@ def test_a_flat_indicator_draws_flat():
     assert kurtosis.yaxis.get_major_formatter().get_offset() == ""
     lo, hi = growing.get_ylim()
     assert lo < 3.0 and hi > 7.0 and hi - lo < 6.0
+    # near the largest float the limits stay finite (their sum and difference overflowed)
+    for huge in ([1e308, 1.5e308], [-1e308, 1e308], [1.7e308, 1.79e308]):
+        lo, hi = plots._trend_limits(np.array(huge))
+        assert np.isfinite(lo) and np.isfinite(hi) and lo < min(huge) and hi >= max(huge)
