@@ -24,7 +24,8 @@ has the equations and sources.
   axial compliance scale as 1 / (1 - ratio) (Chaari, Baccar, Abbes & Haddar, Eur. J. Mech.
   A/Solids 27, 2008), the mating tooth and the foundation keep the full width.
 - Breakage: the tip of the tooth is lost down to ``breakage_ratio`` of the addendum; the
-  contact of that tooth is limited to where its reduced tip circle meets the line of action.
+  contact of that tooth is limited to where its reduced tip circle meets the line of action,
+  as long as another pair is in contact there (:func:`max_breakage_ratio`).
 - Wear (Archard): depth proportional to the sliding distance of a flank point through the
   Hertz band, scaled to the given maximum; zero at the pitch point.
 - Eccentricity: the geometric centre offset e from the axis projects on the line of action as
@@ -42,6 +43,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from scipy import optimize
 
 from gear_vibration_sim.accuracy import FlankTolerances
 from gear_vibration_sim.errors import GearVibrationError, ParameterError, inside
@@ -129,8 +131,9 @@ class Faults:
         Tooth indices below the gear's number of teeth; the crack in an external tooth, not
         past its centre line (q sin υ ≤ h_r) and, along the centre line, within the tooth's
         height (q cos υ ≤ r_a − r_f: a shallow crack longer than that leaves the tooth); the
-        spall within the active profile and, on a broken tooth, not wholly on the part broken
-        off (it would be labelled and change nothing), its length and centre whenever one of
+        breakage within :func:`max_breakage_ratio` (no instant without a pair in contact);
+        the spall within the active profile and, on a broken tooth, not wholly on the part
+        broken off (it would be labelled and change nothing), its length and centre whenever one of
         its fields is set (a spall still without its width too); an accuracy grade for gears
         within ISO 1328-1's scope (``accuracy.FlankTolerances.of``); wear depth and
         eccentricity at most :data:`MAX_DEVIATION_MODULES` modules.
@@ -162,6 +165,16 @@ class Faults:
                 raise ParameterError("crack_depth_m", self.crack_depth_m,
                                      f"crack_depth_m ≤ {inside(min(centre, along), 'high')} "
                                      f"m: {reason}")
+        if self.has_breakage:
+            limit = max_breakage_ratio(pair, self.breakage_gear)
+            if self.breakage_ratio > limit * (1 + 1e-12):       # round-off of the limit
+                leaves = ("leaves contact before the next pair enters" if self.breakage_gear
+                          == GEARS[0] else "enters contact after the pair ahead has left")
+                raise ParameterError("breakage_ratio", self.breakage_ratio,
+                                     f"breakage_ratio ≤ {inside(limit, 'high')} for the "
+                                     f"{self.breakage_gear} gear: beyond it the broken tooth "
+                                     f"{leaves}, and the teeth meet at a tip corner off the "
+                                     "line of action, a contact the model does not describe")
         if self.spall_length_m > 0 or self.spall_width_ratio > 0 or self.spall_center_m != 0:
             # set while the spall is not yet whole (a length without a width): a place that no
             # spall can have is refused at once, not when the last of its sizes comes (a
@@ -231,7 +244,10 @@ def gear_limit(name: str, cfg: Mapping[str, Any]) -> str | None:
         return None
     if name in ECCENTRICITIES:        # two bounds: the tighter is told (the probe meets the
         return _eccentricity_limit(name, cfg)     # 0.1 module first, an outside review)
-    probe = {**{p.name: cfg.get(p.name, p.default) for p in FIELDS}, name: spec.high}
+    # the schema's largest value (an exclusive bound's float below it: the schema's own
+    # refusal told twice, an outside review)
+    high = math.nextafter(spec.high, -math.inf) if spec.exclusive else spec.high
+    probe = {**{p.name: cfg.get(p.name, p.default) for p in FIELDS}, name: high}
     if name == "spall_length_m" and not probe["spall_width_ratio"] > 0:
         probe["spall_width_ratio"] = 0.5
     try:
@@ -470,8 +486,12 @@ def replacement(old: Mapping[str, Any], new: Mapping[str, Any]) -> tuple[str, ..
     replaced = {"accuracy"} if accuracy != {n: v for n, v in after.items()
                                              if kind(n) == "accuracy"} else set()
     replaced |= {kind(n) for n, v in before.items() if kind(n) != "accuracy" and not kept(n, v)}
-    return tuple(p.name for p in FIELDS if kind(p.name) in replaced
-                 and old.get(p.name, p.default) != new.get(p.name, p.default))
+    def differs(field: Param) -> bool:         # as set; a phase as the angle it is
+        a, b = old.get(field.name, field.default), new.get(field.name, field.default)
+        return (turn_deg(a) != turn_deg(b) if field.name.startswith("eccentricity_phase_")
+                else a != b)
+
+    return tuple(p.name for p in FIELDS if kind(p.name) in replaced and differs(p))
 
 
 def _spall_within(old: Mapping[str, Any], new: Mapping[str, Any]) -> bool:
@@ -520,6 +540,30 @@ def _roll_to_position(pair: GearPair, gear: int, roll_m: np.ndarray) -> np.ndarr
     n1n2 = pair.centre_distance_m * math.sin(pair.operating_pressure_angle_rad)
     r1 = roll_m - n1n2 if pair.internal else n1n2 - roll_m
     return r1 - pair.pitch_roll_1_m
+
+
+def max_breakage_ratio(pair: GearPair, gear: str) -> float:
+    """The largest ``breakage_ratio`` of a tooth of ``gear`` (``driving``, ``driven``) that
+    keeps a pair in contact on the line of action at every instant: a broken driving tooth
+    leaves early, at s_end' (:func:`contact_interval`), and must not leave before the next
+    pair enters, s_end' >= s_start + p_b; a broken driven tooth enters late and must not enter
+    after the pair ahead has left, s_start' <= s_end - p_b (p_b the base pitch). 1 where a
+    whole addendum can go (contact ratio 2 or more). Beyond it the mesh would part on the line
+    of action, and the teeth meet at the mate's tip corner off it before the next pair's
+    contact starts (the contact that tip relief is made for), which the model does not
+    describe: run there, it let the gears run into each other across the gap and then impact
+    at the line of action's start (docs/faults.md, "Breakage").
+    """
+    def margin(ratio: float) -> float:
+        start, end = contact_interval(pair, Faults(breakage_gear=gear, breakage_ratio=ratio),
+                                      0, 0)
+        if gear_number(gear) == 1:
+            return end - (pair.s_start_m + pair.base_pitch_m)
+        return (pair.s_end_m - pair.base_pitch_m) - start
+
+    if margin(1.0) >= 0:
+        return 1.0
+    return float(optimize.brentq(margin, 0.0, 1.0, xtol=1e-15, rtol=1e-15))
 
 
 def spall_interval(pair: GearPair, faults: Faults) -> tuple[float, float]:

@@ -199,8 +199,7 @@ def friction_table(pair: GearPair, stiffness: MeshStiffness,
     local reduced radius of curvature. μ is a function of the phase only (evaluated at W_0, not
     at the instantaneous W), so the friction force stays linear in W: F_f = W Σ η_i μ_i F_i/W.
     The table describes forward running (ω1 > 0) with the working flanks in contact; where no
-    pair carries load (Σk = 0: a broken tooth can leave a gap in the contact) the shares and the
-    friction are 0.
+    pair carries load (Σk = 0) the shares and the friction are 0.
 
     ``stiffness.pair_stiffness_n_per_m`` may have leading axes, (..., n, m) over the same n
     phases (``mesh.RevolutionMesh`` passes the mesh cycles of a revolution whose pair

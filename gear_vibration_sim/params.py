@@ -259,7 +259,8 @@ _CORE: tuple[Param, ...] = (
        choices=("driving", "driven"), live=True),
     _P("breakage_tooth", 0, "", "Broken tooth (0-based), below the gear's number of teeth.",
        "faults", 0, 399, live=True),
-    _P("breakage_ratio", 0.0, "", "Share of the addendum lost from the tip (0 = none).",
+    _P("breakage_ratio", 0.0, "", "Share of the addendum lost from the tip (0 = none; checked "
+       "against the gears: another pair stays in contact).",
        "faults", 0.0, 1.0, live=True),
     _P("wear_depth_driving_m", 0.0, "m", "Largest wear depth on the driving flanks, at most "
        "0.1 module (checked against the gears).", "faults", 0.0, 5e-3, live=True),

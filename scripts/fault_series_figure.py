@@ -1,9 +1,10 @@
 """The faults issue's severity series as a pipeline sees them: FM4, NA4 and sidebands.
 
 Draws docs/images/fault_series.png (docs/faults.md, "Signatures"): FM4, NA4 and the sidebands at
-GMF ± k f_driving of the driving gear for a growing crack, spall and breakage on driving tooth 5
-and a growing eccentricity of the driving gear, with perfect teeth and with ISO class 5 teeth,
-through the housing accelerometer synchronised on the tachometer (``monitor``'s defaults).
+GMF ± k f_driving of the driving gear for a growing crack, a widening and a lengthening spall and
+a growing breakage on driving tooth 5 and a growing eccentricity of the driving gear, with
+perfect teeth and with ISO class 5 teeth, through the housing accelerometer synchronised on the
+tachometer (``monitor``'s defaults).
 test/test_revolution.py checks the series with :func:`series`.
 
     .venv/bin/python scripts/fault_series_figure.py [IMAGES_DIR]
@@ -188,7 +189,8 @@ def draw_series(out: Path) -> None:
     """
     fig = plots.new_figure((12.0, 9.0))
     axes = fig.subplots(len(ROWS), 3, sharex=True)
-    lines = [(fault, fault, ()) for fault in SEVERITY] + [
+    names = {"spall": "spall width", "spall_length": "spall length"}
+    lines = [(fault, names.get(fault, fault), ()) for fault in SEVERITY] + [
         ("eccentricity", "eccentricity, drive train", DRIVE)]
     for row, (grade, setting, label) in enumerate(ROWS):
         for fault, name, extra in lines:

@@ -522,6 +522,10 @@ def test_a_replacement_names_the_fields_that_made_it():
     change = {"accuracy_grade": 0, "crack_depth_m": 1e-3, "load_torque_nm": 300.0,
               "spall_tooth": 2}
     assert F.replacement(before, {**before, **change}) == ("spall_tooth", "accuracy_grade")
+    eccentric = {**params.defaults(), **ECCENTRIC}     # a phase set a turn on is not named
+    assert F.replacement(eccentric, {**eccentric, "eccentricity_driving_m": 5e-6,
+                                     "eccentricity_phase_driving_deg": -329.9}) == (
+        "eccentricity_driving_m",)
     assert F.one_angle("eccentricity_phase_driving_deg", [30.1, -329.9])
 
 
@@ -559,7 +563,11 @@ def test_checked_refuses_faults_the_pair_cannot_have(pair, changes, field):
     ({"pair": "internal", "eccentricity_driven_m": 1.0, "eccentricity_driving_m": 1e-4},
      "eccentricity_driven_m < 9.49044e-05 m: with eccentricity_driving_m = 0.0001 m"),
     ({"eccentricity_driving_m": 1.0}, "eccentricity_driving_m ≤ 0.00032 m (0.1 module)"),
-    ({"breakage_ratio": 2.0}, None), ({"speed_rpm": -5.0}, None)])
+    ({"breakage_ratio": 2.0}, "; for these gears: breakage_ratio ≤ 0.817284 for the driving"),
+    ({"breakage_ratio": 2.0, "breakage_gear": "driven"}, "breakage_ratio ≤ 0.756937 for the "
+     "driven gear: beyond it the broken tooth enters contact after the pair ahead has left"),
+    ({"spall_width_ratio": 2.0}, None),      # an exclusive bound: its refusal told once
+    ({"speed_rpm": -5.0}, None)])
 def test_a_value_out_of_the_schemas_range_is_told_the_gears_bound(changes, said):
     """A fault field refused by its schema range (the same for any gears) is told at once what
     the configured gears allow where that is less, as their own check would (an outside review:

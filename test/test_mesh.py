@@ -383,21 +383,38 @@ def test_a_forced_period_must_fit_the_faults():
         RevolutionMesh.build(pair, cfg, cycles=31)
 
 
-def test_a_tooth_broken_to_the_pitch_circle_leaves_a_gap_without_contact():
-    tooth = 2
-    cfg = config(breakage_tooth=tooth, breakage_ratio=1.0)
-    _, table = build(cfg)
-    # its tip is at the pitch circle: the pair (slot 0 in cycle 2) leaves at the pitch point,
-    # after the pair ahead (slot 1) has left and before the next one enters (next cycle)
-    k = cycle_of(table, "stiffness_n_per_m", tooth)
-    s = table.pair_position_m
-    expected = (s[0] > 1e-12) & ~np.isfinite(s[1])
-    assert expected.any()
-    np.testing.assert_array_equal(k == 0, expected)
-    for name in ("friction_force_ratio", "friction_gain"):
-        np.testing.assert_array_equal(cycle_of(table, name, tooth)[expected], 0.0)
-        assert np.all(np.isfinite(getattr(table, name)))
+def test_a_breakage_that_would_part_the_mesh_is_refused_at_the_next_pairs_entry():
+    """A broken driving tooth may leave no earlier than the next pair enters, s_end' = s_start
+    + p_b, and a broken driven one enter no later than the pair ahead leaves, s_start' = s_end
+    - p_b: in Cartesian coordinates, its reduced tip circle then passes through that point of
+    the line of action (the limit's ratio from the tip radius, not from
+    faults.contact_interval). Just below, the pair's contact and the next one's meet; just
+    above, the change is refused naming breakage_ratio and the limit, and the tables are not
+    built (the gap the model ran through before: a ratio of 1 let the gears part)."""
+    from gear_vibration_sim.errors import inside
 
+    pair = GearPair.from_config(config())
+    alpha = pair.operating_pressure_angle_rad
+    u = np.array([math.sin(alpha), math.cos(alpha)])      # the line of action through P
+    pitch = np.array([pair.pitch_radius_1_m, 0.0])
+    h_a = pair.addendum_coefficient * pair.module_m
+    cases = (("driving", np.zeros(2), pair.s_start_m + pair.base_pitch_m,
+              pair.addendum_radius_1_m),
+             ("driven", np.array([pair.centre_distance_m, 0.0]),
+              pair.s_end_m - pair.base_pitch_m, pair.addendum_radius_2_m))
+    for gear, centre, s_limit, tip in cases:
+        expected = (tip - np.linalg.norm(pitch + s_limit * u - centre)) / h_a
+        limit = F.max_breakage_ratio(pair, gear)
+        assert limit == pytest.approx(expected, rel=1e-9) and 0.7 < limit < 0.85
+        near = F.Faults(breakage_gear=gear, breakage_tooth=2, breakage_ratio=limit * 0.999)
+        start, end = F.contact_interval(pair, near.checked(pair), 2, 2)
+        if gear == "driving":
+            assert 0 < end - (pair.s_start_m + pair.base_pitch_m) < 1e-5
+        else:
+            assert 0 < (pair.s_end_m - pair.base_pitch_m) - start < 1e-5
+        with pytest.raises(ParameterError,
+                           match=f"'breakage_ratio'.*breakage_ratio ≤ {inside(limit, 'high')} "):
+            build(config(breakage_gear=gear, breakage_tooth=2, breakage_ratio=limit * 1.001))
 
 def test_an_eccentricity_whose_early_entry_overlaps_the_leaving_pair_is_refused():
     """The planet-ring pair's contact ratio 1.94 leaves 0.06 base pitches (0.57 mm) between one

@@ -155,7 +155,8 @@ def _series(grade: int, fault: str) -> np.ndarray:
 @pytest.mark.parametrize("fault", ["crack", "spall", "spall_length"])
 def test_on_perfect_teeth_crack_and_spall_raise_fm4_na4_and_sidebands_monotonically(fault):
     """The issue's signature where the tooth's own content does not hide it: perfect teeth
-    (the healthy TSA is sensor noise, FM4 ~ 2.9: Gaussian), the crack deepening 0.5, 1, 2 mm,
+    (the healthy TSA a small near-Gaussian residue, mostly the integration's: FM4 ~ 2.9), the
+    crack deepening 0.5, 1, 2 mm,
     the spall widening to 25, 50, 75 % of the face and lengthening to 0.5, 1, 2 mm (the
     crack's series) over half of it: FM4, NA4 and the sidebands at GMF +- k f_driving grow at
     every step, FM4 and NA4 from ~2.9 to above 6."""
@@ -197,32 +198,46 @@ def test_on_perfect_teeth_breakage_lifts_fm4_na4_and_grows_the_sidebands():
     assert np.all(found[1:, :2] > 1.8 * found[0, :2]), found
 
 
-def test_the_breakages_sidebands_are_the_spectrum_of_its_early_exit():
-    """The broken tooth leaves contact early by tau = (s_end - s_end') / (omega_1 r_b1), its
-    tip circle's loss along the line of action at the base circle's speed
-    (faults.contact_interval; 0.07 ms at 5 %, 1.24 ms at 80 %): the mesh stiffness then differs
-    from the healthy mesh's by a rectangle of duration tau once per revolution, whose spectrum
-    near the mesh frequency f_z goes as |sin(pi f_z tau)|. So the sidebands at GMF +- k
-    f_driving (perfect teeth) follow C |sin(pi f_z tau)| with the one scale C, within 12 %
-    from 5 to 80 % of the addendum (measured 0.91-1.05), and peak where f_z tau = 1/2 (at
-    1500 rpm 1.05 ms, 70 % of the addendum), not at the largest ratio below the contact
-    gap (82 %): they grow with the ratio up to there (docs/faults.md, "Signatures")."""
+def test_the_breakages_sidebands_are_the_spectrum_of_the_stiffness_it_loses():
+    """The broken tooth leaves contact early, where its reduced tip circle meets the line of
+    action (faults.contact_interval): once per revolution the mesh loses that pair's stiffness
+    over the stretch it no longer runs, k_lost(t) (the healthy pair's, from the tip back:
+    3.0e8 N/m at the tip, 4.6e8 at 80 % of the addendum; stiffness.mesh_stiffness's table
+    with the fractal surface), a pulse of duration tau (0.07 ms at 5 %, 1.24 ms at 80 %). The
+    sidebands at GMF +- k f_driving (perfect teeth, the housing accelerometer on the
+    tachometer) follow the sum of that pulse's Fourier amplitudes at the orders Z +- k with one
+    scale, within 7 % from 5 to 80 % (measured 0.94-1.05, falling with the ratio: the
+    response is not the stiffness pulse's alone), a reference from the mesh table alone, not
+    from the dynamics, the sensor chain or the TSA. The pulse's spectrum near the mesh
+    frequency f_z goes as |sin(pi f_z tau)| and tops out where f_z tau ~ 1/2 (70 %): the
+    sidebands stop growing there too (docs/faults.md, "Signatures")."""
     from gear_vibration_sim import faults
+    from gear_vibration_sim.monitoring.indicators import SIDEBAND_ORDERS
+    from gear_vibration_sim.stiffness import mesh_stiffness
 
     cfg = params.updated(params.defaults(), _script().OPERATING_POINT)
     pair = GearPair.from_config(cfg)
-    base_speed_m_s = 2 * np.pi * cfg["speed_rpm"] / 60.0 * pair.base_radius_1_m
-    mesh_hz = pair.teeth_1 * cfg["speed_rpm"] / 60.0
+    table = mesh_stiffness(pair, cfg)
+    phase = np.asarray(table.phase)[:, None]                 # mesh cycles
+    s = np.asarray(table.pair_position_m)                    # (points, slots), NaN: no pair
+    k = np.where(np.isfinite(s), np.asarray(table.pair_stiffness_n_per_m), 0.0)
+    orders = pair.teeth_1 + np.array([sign * n for n in SIDEBAND_ORDERS for sign in (-1, 1)])
     ratios = np.array([0.05, 0.1, 0.25, 0.35, 0.5, 0.6, 0.7, 0.8])
-    tau = np.array([(pair.s_end_m - faults.contact_interval(
-        pair, faults.Faults(breakage_tooth=5, breakage_ratio=r), 5, 0)[1]) / base_speed_m_s
-        for r in ratios])
-    shape = np.abs(np.sin(np.pi * mesh_hz * tau))
+    spectrum = []
+    for ratio in ratios:
+        end = faults.contact_interval(pair, faults.Faults(breakage_tooth=5,
+                                                          breakage_ratio=ratio), 5, 0)[1]
+        lost = np.where(np.isfinite(s) & (s > end), k, 0.0).sum(axis=1)   # k_lost(phase)
+        spectrum.append(np.abs(np.exp(-2j * np.pi * orders * phase / pair.teeth_1).T
+                               @ lost).sum())
+    spectrum = np.array(spectrum)
     found = np.array([_script().signature(0, (("breakage_tooth", 5), ("breakage_ratio", r)))[2]
                       for r in ratios])
-    scale = np.sum(shape * found) / np.sum(shape ** 2)
-    assert np.all(np.abs(found / (scale * shape) - 1) < 0.12), found / (scale * shape)
-    assert ratios[np.argmax(found)] == 0.7 == ratios[np.argmax(shape)], found
+    ratio_to_pulse = found / spectrum
+    assert np.all(np.abs(ratio_to_pulse / np.mean(ratio_to_pulse) - 1) < 0.07), ratio_to_pulse
+    top = ratios >= 0.7
+    assert ratios[np.argmax(spectrum)] == 0.7 and np.ptp(spectrum[top]) < 0.01 * spectrum.max()
+    assert np.ptp(found[top]) < 0.03 * found.max(), found      # 70 and 80 %: measured 1.6 %
 
 
 @pytest.mark.parametrize("fault", ["spall", "breakage"])
