@@ -131,7 +131,8 @@ class Faults:
         Tooth indices below the gear's number of teeth; the crack in an external tooth, not
         past its centre line (q sin υ ≤ h_r) and, along the centre line, within the tooth's
         height (q cos υ ≤ r_a − r_f: a shallow crack longer than that leaves the tooth); the
-        breakage within :func:`max_breakage_ratio` (no instant without a pair in contact);
+        breakage within :func:`max_breakage_ratio` with the eccentricities (no instant
+        without a pair in contact);
         the spall within the active profile and, on a broken tooth, not wholly on the part
         broken off (it would be labelled and change nothing), its length and centre whenever one of
         its fields is set (a spall still without its width too); an accuracy grade for gears
@@ -166,15 +167,19 @@ class Faults:
                                      f"crack_depth_m ≤ {inside(min(centre, along), 'high')} "
                                      f"m: {reason}")
         if self.has_breakage:
-            limit = max_breakage_ratio(pair, self.breakage_gear)
+            eccentric = self.eccentricity_driving_m + self.eccentricity_driven_m
+            limit = max_breakage_ratio(pair, self.breakage_gear, eccentric)
             if self.breakage_ratio > limit * (1 + 1e-12):       # round-off of the limit
                 leaves = ("leaves contact before the next pair enters" if self.breakage_gear
                           == GEARS[0] else "enters contact after the pair ahead has left")
+                shifted = (f" (with the eccentricities' {eccentric:g} m, which shift the "
+                           "contact's ends)" if eccentric > 0 else "")
                 raise ParameterError("breakage_ratio", self.breakage_ratio,
                                      f"breakage_ratio ≤ {inside(limit, 'high')} for the "
-                                     f"{self.breakage_gear} gear: beyond it the broken tooth "
-                                     f"{leaves}, and the teeth meet at a tip corner off the "
-                                     "line of action, a contact the model does not describe")
+                                     f"{self.breakage_gear} gear{shifted}: beyond it the broken "
+                                     f"tooth {leaves}, and the teeth meet at a tip corner off "
+                                     "the line of action, a contact the model does not "
+                                     "describe")
         if self.spall_length_m > 0 or self.spall_width_ratio > 0 or self.spall_center_m != 0:
             # set while the spall is not yet whole (a length without a width): a place that no
             # spall can have is refused at once, not when the last of its sizes comes (a
@@ -542,27 +547,36 @@ def _roll_to_position(pair: GearPair, gear: int, roll_m: np.ndarray) -> np.ndarr
     return r1 - pair.pitch_roll_1_m
 
 
-def max_breakage_ratio(pair: GearPair, gear: str) -> float:
+def max_breakage_ratio(pair: GearPair, gear: str, eccentricity_m: float = 0.0) -> float:
     """The largest ``breakage_ratio`` of a tooth of ``gear`` (``driving``, ``driven``) that
-    keeps a pair in contact on the line of action at every instant: a broken driving tooth
-    leaves early, at s_end' (:func:`contact_interval`), and must not leave before the next
-    pair enters, s_end' >= s_start + p_b; a broken driven tooth enters late and must not enter
-    after the pair ahead has left, s_start' <= s_end - p_b (p_b the base pitch). 1 where a
-    whole addendum can go (contact ratio 2 or more). Beyond it the mesh would part on the line
-    of action, and the teeth meet at the mate's tip corner off it before the next pair's
-    contact starts (the contact that tip relief is made for), which the model does not
-    describe: run there, it let the gears run into each other across the gap and then impact
-    at the line of action's start (docs/faults.md, "Breakage").
+    keeps a pair in contact on the line of action at every instant, with both gears'
+    eccentricities summing to ``eccentricity_m`` (m).
+
+    A broken driving tooth leaves early, at s_end' (:func:`contact_interval`); the pair ahead
+    touches until it is at s_end - p_b, the next one from s_start + p_b (p_b the base pitch),
+    so no instant is without contact while max(s_end', s_end - p_b) >= s_start + p_b. A broken
+    driven tooth enters late, at s_start': min(s_start', s_start + p_b) <= s_end - p_b. The
+    eccentricities shift the contact's ends by u1, u2 (:func:`eccentric_contact_shift_m`),
+    whose difference reaches (e1 + e2) / sin(alpha): the margin must hold that too. 1 where a
+    whole addendum can go. Beyond it the mesh would part on the line of action, and the teeth
+    meet at the mate's tip corner off it first (the contact that tip relief is made for),
+    which the model does not describe: run there, it let the gears run into each other across
+    the gap and then impact at the line of action's start (docs/faults.md, "Tooth breakage").
     """
+    shift = eccentricity_m / math.sin(pair.operating_pressure_angle_rad)
+    p_b = pair.base_pitch_m
+
     def margin(ratio: float) -> float:
         start, end = contact_interval(pair, Faults(breakage_gear=gear, breakage_ratio=ratio),
                                       0, 0)
         if gear_number(gear) == 1:
-            return end - (pair.s_start_m + pair.base_pitch_m)
-        return (pair.s_end_m - pair.base_pitch_m) - start
+            return max(end, pair.s_end_m - p_b) - (pair.s_start_m + p_b) - shift
+        return (pair.s_end_m - p_b) - min(start, pair.s_start_m + p_b) - shift
 
     if margin(1.0) >= 0:
         return 1.0
+    if margin(0.0) < 0:
+        return 0.0
     return float(optimize.brentq(margin, 0.0, 1.0, xtol=1e-15, rtol=1e-15))
 
 

@@ -696,8 +696,8 @@ def test_a_fault_with_the_sinusoidal_stiffness_is_refused_naming_it():
 
     with pytest.raises(ParameterError, match="'crack_depth_m'"):     # a live change, a sweep
         Stepper(base).prepare(params.updated(base, {"crack_depth_m": 2e-3}))
-    with pytest.raises(ParameterError, match="'breakage_ratio'"):
-        check_run(params.updated(base, {"breakage_ratio": 1.0}))
+    with pytest.raises(ParameterError, match=r"'breakage_ratio'.*potential-energy"):
+        check_run(params.updated(base, {"breakage_ratio": 0.5}))
 
 
 def test_crack_in_the_ring_is_refused():

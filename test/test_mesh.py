@@ -416,6 +416,33 @@ def test_a_breakage_that_would_part_the_mesh_is_refused_at_the_next_pairs_entry(
                            match=f"'breakage_ratio'.*breakage_ratio ≤ {inside(limit, 'high')} "):
             build(config(breakage_gear=gear, breakage_tooth=2, breakage_ratio=limit * 1.001))
 
+
+@pytest.mark.parametrize("kind, gear, eccentricity_m", [
+    ("external", "driving", 3.2e-4), ("external", "driven", 3.2e-4),
+    ("internal", "driven", 1.9e-4)])
+def test_with_eccentricity_the_breakage_limit_keeps_every_instant_in_contact(kind, gear,
+                                                                             eccentricity_m):
+    """The eccentricities shift the contact's ends once per revolution (by up to
+    (e1 + e2) / sin(alpha)), so with 0.1 module on the other gear the limit is lower
+    (sun-planet: 0.70 and 0.64 against 0.82 and 0.76): just below it the tables over the
+    hunting period have a pair in contact at every sample (the planet-ring with the largest
+    eccentricity its contact ratio of 1.94 allows); the eccentricity-free limit, which let a
+    gap of 24 samples open there (an outside review: back-flank impacts of 26 kN), is refused
+    naming the eccentricities. The planet-ring's driving tooth can lose its whole addendum."""
+    other = "eccentricity_driven_m" if gear == "driving" else "eccentricity_driving_m"
+    cfg = config(kind, **{other: eccentricity_m})
+    pair = GearPair.from_config(cfg)
+    limit = F.max_breakage_ratio(pair, gear, eccentricity_m)
+    assert limit < F.max_breakage_ratio(pair, gear) - 0.04
+    for tooth in (2, 7):
+        _, table = build(params.updated(cfg, {"breakage_gear": gear, "breakage_tooth": tooth,
+                                             "breakage_ratio": 0.999 * limit}))
+        assert np.min(table.stiffness_n_per_m) > 1e8, np.min(table.stiffness_n_per_m)
+    with pytest.raises(ParameterError, match=r"'breakage_ratio'.*with the eccentricities' "):
+        build(params.updated(cfg, {"breakage_gear": gear, "breakage_tooth": 2,
+                                   "breakage_ratio": F.max_breakage_ratio(pair, gear)}))
+    assert F.max_breakage_ratio(GearPair.from_config(config("internal")), "driving") == 1.0
+
 def test_an_eccentricity_whose_early_entry_overlaps_the_leaving_pair_is_refused():
     """The planet-ring pair's contact ratio 1.94 leaves 0.06 base pitches (0.57 mm) between one
     pair's exit and the entry after next. The contact shift moves them by u2 - u1: its largest
