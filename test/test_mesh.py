@@ -428,7 +428,8 @@ def test_with_eccentricity_the_breakage_limit_keeps_every_instant_in_contact(kin
     hunting period have a pair in contact at every sample (the planet-ring with the largest
     eccentricity its contact ratio of 1.94 allows); the eccentricity-free limit, which let a
     gap of 24 samples open there (an outside review: back-flank impacts of 26 kN), is refused
-    naming the eccentricities. The planet-ring's driving tooth can lose its whole addendum."""
+    naming the eccentricities. The planet-ring's driving tooth can lose its whole addendum,
+    and so can any tooth of a pair of contact ratio 2 or more."""
     other = "eccentricity_driven_m" if gear == "driving" else "eccentricity_driving_m"
     cfg = config(kind, **{other: eccentricity_m})
     pair = GearPair.from_config(cfg)
@@ -442,6 +443,10 @@ def test_with_eccentricity_the_breakage_limit_keeps_every_instant_in_contact(kin
         build(params.updated(cfg, {"breakage_gear": gear, "breakage_tooth": 2,
                                    "breakage_ratio": F.max_breakage_ratio(pair, gear)}))
     assert F.max_breakage_ratio(GearPair.from_config(config("internal")), "driving") == 1.0
+    # a contact ratio of 2 or more: the pair ahead still touches over the lost stretch (a
+    # whole addendum was refused as 'after the pair ahead has left', an outside review)
+    wide = GearPair.from_config(config("internal", teeth_planet=60, teeth_ring=81))
+    assert wide.contact_ratio > 2 and F.max_breakage_ratio(wide, "driven") == 1.0
 
 def test_an_eccentricity_whose_early_entry_overlaps_the_leaving_pair_is_refused():
     """The planet-ring pair's contact ratio 1.94 leaves 0.06 base pitches (0.57 mm) between one
