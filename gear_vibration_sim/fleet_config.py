@@ -20,10 +20,11 @@ samples (they did, noise and all, an outside review). Every gearbox's seed is th
 value, which a global ``-p noise_seed`` does not override (a per-node override beats it):
 set the fleet's with ``--set``.
 
-Every value is validated by :func:`gear_vibration_sim.params.updated`, gearbox by gearbox; a
-bad one raises :class:`~gear_vibration_sim.errors.ParameterError` named
-``<gearbox>.<parameter>`` (``defaults.<parameter>`` when a default is bad for every gearbox),
-so the message names the gearbox, the field, the value and the allowed range. The fleet steps
+Every value is validated by :func:`gear_vibration_sim.params.updated`, gearbox by gearbox, and
+a fleet file's every gearbox as its stepper will check it (:func:`check_runs`); a bad one
+raises :class:`~gear_vibration_sim.errors.ParameterError` named ``<gearbox>.<parameter>``
+(``defaults.<parameter>`` when a default is bad for every gearbox), so the message names the
+gearbox, the field, the value and the allowed range, before any gearbox starts. The fleet steps
 every gearbox on one timer, so :data:`FLEET_WIDE` parameters must be the same for all.
 """
 
@@ -151,10 +152,30 @@ def parse(doc: Any, assignments: Iterable[str] = ()) -> Fleet:
 
 
 def load(path: str | Path, assignments: Iterable[str] = ()) -> Fleet:
-    """Read and validate a fleet file (:func:`parse`); a file that cannot be read or parsed
-    raises ParameterError naming ``--fleet`` and the file.
+    """Read and validate a fleet file (:func:`parse`, then :func:`check_runs`); a file that
+    cannot be read or parsed raises ParameterError naming ``--fleet`` and the file.
     """
-    return parse(params.read_params_file(path, "--fleet"), assignments)
+    fleet = parse(params.read_params_file(path, "--fleet"), assignments)
+    check_runs(fleet)
+    return fleet
+
+
+def check_runs(fleet: Fleet) -> None:
+    """Raise :class:`ParameterError` named ``<gearbox>.<parameter>`` for what a gearbox's
+    stepper would refuse when it starts (``integrate.check_run``: a fault that does not fit
+    its gears, the RK4 step, the profiles, the sensor), every gearbox checked before the first
+    starts: a breakage beyond its gears' bound was refused, unnamed, after the first gearbox
+    had started (an outside review). The systems it builds are shared by the gearboxes whose
+    tables are alike.
+    """
+    from gear_vibration_sim import integrate  # the compiled core: not for parsing alone
+
+    systems: dict[str, Any] = {}
+    for name in fleet.names:
+        try:
+            integrate.check_run(fleet.configs[name], systems)
+        except ParameterError as exc:
+            raise ParameterError(f"{name}.{exc.name}", exc.value, exc.allowed) from None
 
 
 def command_arguments(path: str | Path, record: str = "") -> list[str]:

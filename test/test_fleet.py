@@ -104,6 +104,23 @@ def test_the_console_script_exits_2_naming_the_gearbox_and_the_field(tmp_path, c
     assert "--fleet" in capsys.readouterr().err
 
 
+def test_a_gearbox_its_gears_refuse_is_named_before_any_starts(tmp_path, capsys):
+    """A value within its schema range that a gearbox's gears refuse (a breakage that would
+    part its mesh, faults.max_breakage_ratio) stops the fleet before any gearbox starts,
+    naming that gearbox (it was refused unnamed after gearbox_01 had started streaming, an
+    outside review)."""
+    bad = tmp_path / "fleet.yaml"
+    bad.write_text("fleet:\n  gearboxes: 3\n  overrides:\n    gearbox_02: {breakage_ratio: 0.9}\n")
+    with pytest.raises(ParameterError) as info:
+        fleet_config.load(bad)
+    assert info.value.name == "gearbox_02.breakage_ratio"
+    assert main(["gear_vibration_fleet", "--fleet", str(bad)]) == 2
+    captured = capsys.readouterr()
+    assert "gearbox_02.breakage_ratio" in captured.err and "breakage_ratio ≤ 0.817284" in (
+        captured.err)
+    assert "streaming" not in captured.out + captured.err
+
+
 def test_the_shipped_fleet_file_is_valid():
     fleet = fleet_config.load(fleet_config.__file__.replace("gear_vibration_sim/fleet_config.py",
                                                             "config/fleet.yaml"))
