@@ -29,7 +29,7 @@ import multiprocessing
 import os
 import signal
 from collections.abc import Callable, Iterator
-from multiprocessing import forkserver
+from multiprocessing import forkserver, resource_tracker
 from typing import Any
 
 import dask
@@ -116,7 +116,17 @@ def _fork_server_ignoring_sigint() -> str:
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return "spawn"
     forkserver.set_forkserver_preload([FORK_SERVER_PRELOAD])
-    forkserver.ensure_running()
+    # the server starts with SIGINT blocked (the mask passes through fork and exec) until the
+    # preload module has it ignored: a Ctrl-C while its interpreter started killed it with a
+    # traceback; one that reaches this process meanwhile is delivered when it is unblocked.
+    # The resource tracker first: starting it (within ensure_running) unblocks SIGINT here,
+    # as it protects its own start the same way
+    resource_tracker.ensure_running()
+    blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        forkserver.ensure_running()
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
     return "forkserver"
 
 

@@ -778,6 +778,51 @@ def test_the_own_cluster_leaves_the_callers_sigint_handler_and_its_workers_ignor
         assert set(client.run(_sigint_disposition).values()) == {str(signal.SIG_IGN)}
 
 
+FORK_SERVER_SCRIPT = """
+import multiprocessing, sys
+from multiprocessing import forkserver
+
+
+def child():
+    status = open("/proc/self/status").read().splitlines()
+    print(*(line for line in status if line.startswith(("SigBlk", "SigIgn"))), flush=True)
+
+
+if __name__ == "__main__":
+    from gear_vibration_sim import cluster
+    preload = forkserver.set_forkserver_preload     # a Ctrl-C arriving first, then ours
+    forkserver.set_forkserver_preload = lambda modules: preload(["ctrl_c", *modules])
+    print(cluster._fork_server_ignoring_sigint(), flush=True)
+    process = multiprocessing.get_context("forkserver").Process(target=child)
+    process.start()
+    process.join()
+    print("exit", process.exitcode)
+"""
+
+
+def test_a_ctrl_c_while_the_fork_server_starts_leaves_it_serving(tmp_path):
+    """The fork server of the command's own cluster starts with SIGINT blocked until its
+    preload module has it ignored (cluster._fork_server_ignoring_sigint): a SIGINT that
+    reaches it while its interpreter starts (here: sent by a module it imports before ours)
+    is pending, then discarded. Before, it died there with a KeyboardInterrupt traceback and
+    no worker could start (EOFError; the window of stop 25's note, a Ctrl-C in the first tens
+    of milliseconds). The worker it forks ignores SIGINT and has it unblocked."""
+    (tmp_path / "ctrl_c.py").write_text("import os, signal\nos.kill(os.getpid(), signal.SIGINT)\n")
+    script = tmp_path / "serve.py"
+    script.write_text(FORK_SERVER_SCRIPT)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(tmp_path), *filter(None, [os.environ.get("PYTHONPATH")])])}
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                          timeout=120, env=env)
+    assert "KeyboardInterrupt" not in done.stderr and done.returncode == 0, done.stderr
+    lines = done.stdout.splitlines()
+    assert lines[0] == "forkserver" and lines[-1] == "exit 0", done.stdout
+    words = lines[1].split()                   # "SigBlk: <hex> SigIgn: <hex>" of the worker
+    masks = dict(zip(words[0::2], words[1::2], strict=True))
+    sigint = 1 << (signal.SIGINT - 1)
+    assert int(masks["SigIgn:"], 16) & sigint and not int(masks["SigBlk:"], 16) & sigint
+
+
 def test_killed_command_leaves_nothing_taken_as_finished_and_resumes(tmp_path, capsys):
     """The CLI (local cluster, its own process group) is killed with SIGKILL once a run is
     recorded ok; whenever the kill lands, the re-run skips exactly the runs the manifest had
