@@ -118,15 +118,18 @@ def _fork_server_ignoring_sigint() -> str:
     forkserver.set_forkserver_preload([FORK_SERVER_PRELOAD])
     # the server starts with SIGINT blocked (the mask passes through fork and exec) until the
     # preload module has it ignored: a Ctrl-C while its interpreter started killed it with a
-    # traceback; one that reaches this process meanwhile is delivered when it is unblocked.
-    # The resource tracker first: starting it (within ensure_running) unblocks SIGINT here,
-    # as it protects its own start the same way
+    # traceback (this process handles one meanwhile as ever, through another of its threads
+    # or once its mask is restored). The resource tracker first: starting it (within
+    # ensure_running) unblocks SIGINT here, as it protects its own start the same way. The
+    # mask is read before it is changed: a handler raising just after the change (the
+    # command's stop) would otherwise leave it blocked, unread (an outside review)
     resource_tracker.ensure_running()
-    blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, [])
     try:
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
         forkserver.ensure_running()
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
     return "forkserver"
 
 

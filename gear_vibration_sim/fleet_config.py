@@ -21,7 +21,7 @@ value, which a global ``-p noise_seed`` does not override (a per-node override b
 set the fleet's with ``--set``.
 
 Every value is validated by :func:`gear_vibration_sim.params.updated`, gearbox by gearbox, and
-a fleet file's every gearbox as its stepper will check it (:func:`check_runs`); a bad one
+a fleet file's every gearbox as its stepper will check it (:func:`load`); a bad one
 raises :class:`~gear_vibration_sim.errors.ParameterError` named ``<gearbox>.<parameter>``
 (``defaults.<parameter>`` when a default is bad for every gearbox), so the message names the
 gearbox, the field, the value and the allowed range, before any gearbox starts. The fleet steps
@@ -105,9 +105,10 @@ def _checked(field: str, base: Mapping[str, Any], changes: Mapping[str, Any]) ->
         raise ParameterError(f"{field}.{exc.name}", exc.value, exc.allowed) from None
 
 
-def parse(doc: Any, assignments: Iterable[str] = ()) -> Fleet:
+def parse(doc: Any, assignments: Iterable[str] = (), check: bool = False) -> Fleet:
     """The :class:`Fleet` of a parsed fleet file (``{"fleet": {...}}``) and ``assignments``
-    for every gearbox; module docstring.
+    for every gearbox; module docstring. ``check``: every gearbox's run checked too
+    (:func:`_check_runs`).
     """
     if not isinstance(doc, dict) or not isinstance(doc.get("fleet"), dict):
         raise ParameterError("fleet", doc, "a mapping 'fleet:' with keys " + ", ".join(KEYS))
@@ -148,25 +149,30 @@ def parse(doc: Any, assignments: Iterable[str] = ()) -> Fleet:
     if configs[first]["time_scale"] == 0.0:
         raise ParameterError(f"{first}.time_scale", 0.0, "time_scale > 0 (a fleet keeps a "
                              "clock; time_scale 0 is for the single node)")
-    return Fleet(names, values, configs)
-
-
-def load(path: str | Path, assignments: Iterable[str] = ()) -> Fleet:
-    """Read and validate a fleet file (:func:`parse`, then :func:`check_runs`); a file that
-    cannot be read or parsed raises ParameterError naming ``--fleet`` and the file.
-    """
-    fleet = parse(params.read_params_file(path, "--fleet"), assignments)
-    check_runs(fleet)
+    fleet = Fleet(names, values, configs)
+    if check:
+        _check_runs(fleet, defaults, overrides, forced)
     return fleet
 
 
-def check_runs(fleet: Fleet) -> None:
-    """Raise :class:`ParameterError` named ``<gearbox>.<parameter>`` for what a gearbox's
-    stepper would refuse when it starts (``integrate.check_run``: a fault that does not fit
-    its gears, the RK4 step, the profiles, the sensor), every gearbox checked before the first
-    starts: a breakage beyond its gears' bound was refused, unnamed, after the first gearbox
-    had started (an outside review). The systems it builds are shared by the gearboxes whose
-    tables are alike.
+def load(path: str | Path, assignments: Iterable[str] = (), check: bool = True) -> Fleet:
+    """Read and validate a fleet file (:func:`parse`, every gearbox's run checked unless
+    ``check`` is False: for its names alone); a file that cannot be read or parsed raises
+    ParameterError naming ``--fleet`` and the file.
+    """
+    return parse(params.read_params_file(path, "--fleet"), assignments, check)
+
+
+def _check_runs(fleet: Fleet, defaults: Mapping[str, Any], overrides: Mapping[str, Any],
+                forced: Mapping[str, Any]) -> None:
+    """Raise :class:`ParameterError` for what a gearbox's stepper would refuse when it starts
+    (``integrate.check_run``: a fault that does not fit its gears, the RK4 step, the
+    profiles, the sensor), every gearbox checked before the first starts: a breakage beyond
+    its gears' bound was refused, unnamed, after the first gearbox had started (an outside
+    review). The error is named where the value was set: ``<gearbox>.<parameter>`` (its
+    override, or a value no one set that the others make wrong), ``defaults.<parameter>``,
+    or the ``--set`` assignment's name, with the gearbox in the allowed text. The systems it
+    builds are shared by the gearboxes whose tables are alike.
     """
     from gear_vibration_sim import integrate  # the compiled core: not for parsing alone
 
@@ -175,7 +181,14 @@ def check_runs(fleet: Fleet) -> None:
         try:
             integrate.check_run(fleet.configs[name], systems)
         except ParameterError as exc:
-            raise ParameterError(f"{name}.{exc.name}", exc.value, exc.allowed) from None
+            own = overrides.get(name) or {}
+            if exc.name in forced:
+                where = exc.name
+            elif exc.name not in own and exc.name in defaults:
+                where = f"defaults.{exc.name}"
+            else:
+                raise ParameterError(f"{name}.{exc.name}", exc.value, exc.allowed) from None
+            raise ParameterError(where, exc.value, f"for {name}: {exc.allowed}") from None
 
 
 def command_arguments(path: str | Path, record: str = "") -> list[str]:

@@ -779,7 +779,7 @@ def test_the_own_cluster_leaves_the_callers_sigint_handler_and_its_workers_ignor
 
 
 FORK_SERVER_SCRIPT = """
-import multiprocessing, sys
+import multiprocessing, signal, sys
 from multiprocessing import forkserver
 
 
@@ -789,6 +789,9 @@ def child():
 
 
 if __name__ == "__main__":
+    # as from a terminal: a test run in the background ignores SIGINT, which the server would
+    # inherit, ignoring the Ctrl-C below with or without the fix (an outside review)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     from gear_vibration_sim import cluster
     preload = forkserver.set_forkserver_preload     # a Ctrl-C arriving first, then ours
     forkserver.set_forkserver_preload = lambda modules: preload(["ctrl_c", *modules])

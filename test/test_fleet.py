@@ -104,22 +104,41 @@ def test_the_console_script_exits_2_naming_the_gearbox_and_the_field(tmp_path, c
     assert "--fleet" in capsys.readouterr().err
 
 
-def test_a_gearbox_its_gears_refuse_is_named_before_any_starts(tmp_path, capsys):
+def test_a_gearbox_its_gears_refuse_is_named_before_any_starts(tmp_path, capfd):
     """A value within its schema range that a gearbox's gears refuse (a breakage that would
     part its mesh, faults.max_breakage_ratio) stops the fleet before any gearbox starts,
-    naming that gearbox (it was refused unnamed after gearbox_01 had started streaming, an
-    outside review)."""
+    named where it was set: the gearbox's override, the defaults, a --set (it was refused
+    unnamed after gearbox_01 had started streaming, an outside review). Set for one gearbox
+    by a ROS params file, which the fleet file does not hold, it is refused naming that
+    gearbox when it is made."""
     bad = tmp_path / "fleet.yaml"
     bad.write_text("fleet:\n  gearboxes: 3\n  overrides:\n    gearbox_02: {breakage_ratio: 0.9}\n")
     with pytest.raises(ParameterError) as info:
         fleet_config.load(bad)
     assert info.value.name == "gearbox_02.breakage_ratio"
     assert main(["gear_vibration_fleet", "--fleet", str(bad)]) == 2
-    captured = capsys.readouterr()
+    captured = capfd.readouterr()
     assert "gearbox_02.breakage_ratio" in captured.err and "breakage_ratio ≤ 0.817284" in (
         captured.err)
-    assert "streaming" not in captured.out + captured.err
-
+    assert "streaming" not in captured.out + captured.err       # rclpy logs to the fd
+    plain = tmp_path / "plain.yaml"
+    plain.write_text("fleet:\n  gearboxes: 3\n")
+    for assignments, name in ((["breakage_ratio=0.9"], "breakage_ratio"), ([], None)):
+        doc = tmp_path / "defaults.yaml"
+        doc.write_text("fleet:\n  gearboxes: 3\n  defaults: {breakage_ratio: 0.9}\n"
+                       if name is None else "fleet:\n  gearboxes: 3\n")
+        with pytest.raises(ParameterError) as info:
+            fleet_config.load(doc, assignments)
+        assert info.value.name == (name or "defaults.breakage_ratio")
+        assert str(info.value).split("not allowed: ")[1].startswith("for gearbox_01: ")
+    assert fleet_config.load(doc, check=False).names == ("gearbox_01", "gearbox_02",
+                                                         "gearbox_03")   # layout: names only
+    ros_params = tmp_path / "params.yaml"
+    ros_params.write_text("/gearbox_02/gear_vibration:\n  ros__parameters:\n"
+                          "    breakage_ratio: 0.9\n")
+    assert main(["gear_vibration_fleet", "--fleet", str(plain), "--ros-args", "--params-file",
+                 str(ros_params)]) == 2
+    assert "gearbox_02.breakage_ratio" in capfd.readouterr().err
 
 def test_the_shipped_fleet_file_is_valid():
     fleet = fleet_config.load(fleet_config.__file__.replace("gear_vibration_sim/fleet_config.py",

@@ -34,7 +34,7 @@ def run(args: argparse.Namespace) -> int:
     if args.node is not None:
         layouts = {args.out: foxglove.for_node(args.node)}
     else:
-        fleet = fleet_config.load(args.fleet)
+        fleet = fleet_config.load(args.fleet, check=False)
         layouts = {args.out / f"{name}.json": foxglove.for_node(f"/{name}/gear_vibration")
                    for name in fleet.names}
         args.out.mkdir(parents=True, exist_ok=True)

@@ -63,12 +63,22 @@ class GearboxFleet(Node):
     def __init__(self, fleet: fleet_config.Fleet, **kwargs: Any) -> None:
         super().__init__(FLEET_NODE_NAME, **kwargs)
         n = len(fleet.names)
-        self.gearboxes = [
-            GearVibrationNode(namespace=name, fleet=True, diagnostics_phase_s=i / n,
-                              parameter_overrides=[Parameter(k, value=v)
-                                                   for k, v in fleet.values[name].items()],
-                              **kwargs)
-            for i, name in enumerate(fleet.names)]
+        self.gearboxes: list[GearVibrationNode] = []
+        for i, name in enumerate(fleet.names):
+            try:
+                self.gearboxes.append(GearVibrationNode(
+                    namespace=name, fleet=True, diagnostics_phase_s=i / n,
+                    parameter_overrides=[Parameter(k, value=v)
+                                         for k, v in fleet.values[name].items()],
+                    **kwargs))
+            except ParameterError as exc:
+                # a value the fleet file did not hold (a ROS argument, a params file) that
+                # this gearbox refuses: the gearboxes made so far end (their recordings
+                # finished), and the error names the gearbox
+                for made in self.gearboxes:
+                    made.destroy_node()
+                super().destroy_node()
+                raise ParameterError(f"{name}.{exc.name}", exc.value, exc.allowed) from None
         cfg = self.gearboxes[0].cfg
         integrate.advance_all([integrate.Stepper(dict(cfg))], [1])   # compile (or load) now
         self._tick_s = 1.0 / cfg["publish_rate_hz"]
