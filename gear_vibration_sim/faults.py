@@ -132,10 +132,10 @@ class Faults:
         past its centre line (q sin υ ≤ h_r) and, along the centre line, within the tooth's
         height (q cos υ ≤ r_a − r_f: a shallow crack longer than that leaves the tooth); the
         breakage within :func:`max_breakage_ratio` with the eccentricities (no instant
-        without a pair in contact);
-        the spall within the active profile and, on a broken tooth, not wholly on the part
-        broken off (it would be labelled and change nothing), its length and centre whenever one of
-        its fields is set (a spall still without its width too); an accuracy grade for gears
+        without a pair in contact); the spall within the active profile and, on a broken
+        tooth, not wholly on the part broken off (it would be labelled and change nothing),
+        its length and centre whenever one of its fields is set (a spall still without its
+        width too); an accuracy grade for gears
         within ISO 1328-1's scope (``accuracy.FlankTolerances.of``); wear depth and
         eccentricity at most :data:`MAX_DEVIATION_MODULES` modules.
         """
@@ -480,9 +480,7 @@ def replacement(old: Mapping[str, Any], new: Mapping[str, Any]) -> tuple[str, ..
     def kind(name: str) -> str:
         return next(k for k in KINDS if name.startswith(f"{k}_"))
 
-    def kept(name: str, value: Any) -> bool:
-        if name.startswith("spall_"):
-            return _spall_within(old, new)
+    def kept(name: str, value: Any) -> bool:      # a spall as a whole, below
         if name not in after:
             return False
         return after[name] >= value if name in sizes else after[name] == value
@@ -490,7 +488,11 @@ def replacement(old: Mapping[str, Any], new: Mapping[str, Any]) -> tuple[str, ..
     accuracy = {n: v for n, v in before.items() if kind(n) == "accuracy"}
     replaced = {"accuracy"} if accuracy != {n: v for n, v in after.items()
                                              if kind(n) == "accuracy"} else set()
-    replaced |= {kind(n) for n, v in before.items() if kind(n) != "accuracy" and not kept(n, v)}
+    replaced |= {kind(n) for n, v in before.items()
+                 if kind(n) not in ("accuracy", "spall") and not kept(n, v)}
+    if "spall_length_m" in before and not _spall_within(old, new):
+        replaced.add("spall")
+
     def differs(field: Param) -> bool:         # as set; a phase as the angle it is
         a, b = old.get(field.name, field.default), new.get(field.name, field.default)
         return (turn_deg(a) != turn_deg(b) if field.name.startswith("eccentricity_phase_")
