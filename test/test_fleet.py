@@ -136,9 +136,15 @@ def test_a_gearbox_its_gears_refuse_is_named_before_any_starts(tmp_path, capfd):
     ros_params = tmp_path / "params.yaml"
     ros_params.write_text("/gearbox_02/gear_vibration:\n  ros__parameters:\n"
                           "    breakage_ratio: 0.9\n")
+    recording = tmp_path / "recordings"
+    recording.mkdir()
+    plain.write_text("fleet:\n  gearboxes: 3\n  defaults:\n    record: true\n"
+                     f"    record_path: {recording}\n")
     assert main(["gear_vibration_fleet", "--fleet", str(plain), "--ros-args", "--params-file",
                  str(ros_params)]) == 2
-    assert "gearbox_02.breakage_ratio" in capfd.readouterr().err
+    err = capfd.readouterr().err
+    assert "gearbox_02.breakage_ratio" in err and "recording discarded" in err
+    assert list(recording.iterdir()) == []     # gearbox_01's, of no tick: deleted
 
 def test_the_shipped_fleet_file_is_valid():
     fleet = fleet_config.load(fleet_config.__file__.replace("gear_vibration_sim/fleet_config.py",

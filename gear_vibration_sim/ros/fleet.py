@@ -73,10 +73,10 @@ class GearboxFleet(Node):
                     **kwargs))
             except ParameterError as exc:
                 # a value the fleet file did not hold (a ROS argument, a params file) that
-                # this gearbox refuses: the gearboxes made so far end (their recordings
-                # finished), and the error names the gearbox
+                # this gearbox refuses: the gearboxes made so far end, their recordings
+                # (of no tick yet) deleted, and the error names the gearbox
                 for made in self.gearboxes:
-                    made.destroy_node()
+                    made.destroy_node(discard_recording=True)
                 super().destroy_node()
                 raise ParameterError(f"{name}.{exc.name}", exc.value, exc.allowed) from None
         cfg = self.gearboxes[0].cfg

@@ -566,14 +566,24 @@ class GearVibrationNode(Node):
         recorder.close()
         self.get_logger().info(f"recording finished: {', '.join(map(str, recorder.paths))}")
 
-    def destroy_node(self) -> None:
-        """Stop the ticks (after the one in progress), finish the recording, destroy the node."""
+    def destroy_node(self, discard_recording: bool = False) -> None:
+        """Stop the ticks (after the one in progress), finish the recording, destroy the node.
+        ``discard_recording``: delete the recording's files instead (a fleet ended before its
+        first tick because a later gearbox was refused: nothing in them to keep).
+        """
         if self.ticker is not None:
             self.ticker.stop()
         with self.tick_lock:
             recorder, self._recorder = self._recorder, None
         if recorder is not None:
-            self._close_recorder(recorder)
+            if discard_recording:
+                recorder.close()
+                for path in recorder.paths:
+                    path.unlink(missing_ok=True)
+                discarded = ", ".join(map(str, recorder.paths))
+                self.get_logger().info(f"recording discarded: {discarded}")
+            else:
+                self._close_recorder(recorder)
         super().destroy_node()
 
 
