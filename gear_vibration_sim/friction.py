@@ -187,6 +187,18 @@ class FrictionTable:
         return self.pair_friction_coefficient[:, 0]
 
 
+def slot_sum(values: np.ndarray) -> np.ndarray:
+    """``values`` summed over its last axis, the tooth-pair slots (two or three), slice by
+    slice in their order: the same sums as ``values.sum(axis=-1)`` (which adds so few terms
+    in order too) some 40 times faster than numpy's reduction over a short strided axis
+    (2.3 against 0.06 ms for a live fault change's (154, 1024, 2) table).
+    """
+    total = values[..., 0].copy()
+    for slot in range(1, values.shape[-1]):
+        total += values[..., slot]
+    return total
+
+
 def friction_table(pair: GearPair, stiffness: MeshStiffness,
                    cfg: Mapping[str, Any]) -> FrictionTable:
     """Friction coefficient, force and torques per tooth pair and in sum over one mesh period.
@@ -212,7 +224,7 @@ def friction_table(pair: GearPair, stiffness: MeshStiffness,
     touching = np.isfinite(s)
     safe = np.where(touching, s, 0.0)
     k = np.where(touching, np.asarray(stiffness.pair_stiffness_n_per_m, dtype=float), 0.0)
-    total = k.sum(axis=-1, keepdims=True)
+    total = slot_sum(k)[..., None]
     share = np.divide(k, total, out=np.zeros_like(k), where=total > 0)
     r1, r2 = pair.curvature_radii(safe)
     v_s = pair.sliding_velocity(safe, omega_1)
@@ -233,9 +245,9 @@ def friction_table(pair: GearPair, stiffness: MeshStiffness,
         pair_curvature_radius_driven_m=np.where(touching, r2, np.nan),
         pair_sliding_velocity_m_s=np.where(touching, v_s, np.nan),
         pair_direction=direction, pair_load_share=share, pair_friction_coefficient=mu,
-        force_ratio=friction.sum(axis=-1),
-        torque_arm_driving_m=-(friction * r1).sum(axis=-1),
-        torque_arm_driven_m=(friction * r2).sum(axis=-1),
+        force_ratio=slot_sum(friction),
+        torque_arm_driving_m=-slot_sum(friction * r1),
+        torque_arm_driven_m=slot_sum(friction * r2),
         nominal_mesh_force_n=w0, speed_rad_s=omega_1)
 
 

@@ -68,7 +68,12 @@ import numpy as np
 
 from gear_vibration_sim import faults as F
 from gear_vibration_sim.accuracy import ToothDeviations, draw_deviations
-from gear_vibration_sim.friction import driven_torque_arm_m, friction_table, torque_arm_gain
+from gear_vibration_sim.friction import (
+    driven_torque_arm_m,
+    friction_table,
+    slot_sum,
+    torque_arm_gain,
+)
 from gear_vibration_sim.geometry import GearPair
 from gear_vibration_sim.stiffness import BeamIntegrals, mesh_stiffness
 from gear_vibration_sim.surface import FractalProfile
@@ -408,7 +413,7 @@ class RevolutionMesh:
         # the friction of the cycles with a fault in contact: (C, n, J) pair stiffness
         k = np.moveaxis(mesh._slots_by_cycle(changed), 0, -1)
         table = friction_table(pair, dataclasses.replace(
-            base, stiffness_n_per_m=k.sum(axis=-1), pair_stiffness_n_per_m=k), cfg)
+            base, stiffness_n_per_m=slot_sum(k), pair_stiffness_n_per_m=k), cfg)
         return dataclasses.replace(mesh, friction_cycles=changed, cycle_friction=np.array(
             [table.force_ratio, table.torque_arm_driving_m]))
 
