@@ -92,6 +92,20 @@ and how much it varied, then the indicators: the columns of ``gear-vibration-sim
 and the node's ``condition_indicators``."""
 
 
+def _revolutions(value: float) -> int:
+    """``value`` as a block's number of revolutions, else :class:`ParameterError`."""
+    if int(value) != value or value < 1:
+        raise ParameterError("revolutions", value, "a whole number >= 1")
+    return int(value)
+
+
+def _settle_time_s(value: float) -> float:
+    """``value`` as the time (s) the blocks start from, else :class:`ParameterError`."""
+    if not math.isfinite(value):
+        raise ParameterError("settle_s", value, "a finite time (s)")
+    return float(value)
+
+
 class BlockMonitor:
     """Incremental TSA and indicators of a gear of ``teeth`` teeth, every ``revolutions``
     revolutions, resampled at ``points`` angles per revolution (see
@@ -107,13 +121,10 @@ class BlockMonitor:
                  shaft_orders: int = SHAFT_ORDERS, settle_s: float = 0.0,
                  turned_rad: float | None = None) -> None:
         check_resolution(points, teeth)
-        if int(revolutions) != revolutions or revolutions < 1:
-            raise ParameterError("revolutions", revolutions, "a whole number >= 1")
-        if not math.isfinite(settle_s):
-            raise ParameterError("settle_s", settle_s, "a finite time (s)")
-        self.teeth, self.points, self.revolutions = int(teeth), int(points), int(revolutions)
+        self.revolutions = _revolutions(revolutions)
+        self.settle_s = _settle_time_s(settle_s)
+        self.teeth, self.points = int(teeth), int(points)
         self.shaft_orders = int(shaft_orders)
-        self.settle_s = float(settle_s)
         self._time = self._x = self._angle = self._load = np.empty(0)
         self._next: int | None = None       # first revolution of the next block
         self._variances: list[float] = []    # of the ensemble's blocks (NA4)
@@ -151,16 +162,12 @@ class BlockMonitor:
         revolutions per block (None: the present ones).
         """
         if revolutions is not None:
-            if int(revolutions) != revolutions or revolutions < 1:
-                raise ParameterError("revolutions", revolutions, "a whole number >= 1")
-            self.revolutions = int(revolutions)
+            self.revolutions = _revolutions(revolutions)
         if points is not None:
             check_resolution(points, self.teeth)
             self.points = int(points)
         if settle_s is not None:
-            if not math.isfinite(settle_s):
-                raise ParameterError("settle_s", settle_s, "a finite time (s)")
-            self.settle_s = float(settle_s)
+            self.settle_s = _settle_time_s(settle_s)
         kept = 1 if continuous else 0     # the last sample: the unwrapping's reference
         self._keep(self._angle.size - kept)
         if not continuous:
