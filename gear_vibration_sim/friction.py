@@ -191,8 +191,10 @@ def slot_sum(values: np.ndarray) -> np.ndarray:
     """``values`` summed over its last axis, the tooth-pair slots (two or three), slice by
     slice in their order: the same sums as ``values.sum(axis=-1)`` (which adds so few terms
     in order too) some 40 times faster than numpy's reduction over a short strided axis
-    (2.3 against 0.06 ms for a live fault change's (154, 1024, 2) table).
+    (2.3 against 0.06 ms for a live fault change's (154, 1024, 2) table); zeros without slots.
     """
+    if values.shape[-1] == 0:
+        return np.zeros(values.shape[:-1])
     total = values[..., 0].copy()
     for slot in range(1, values.shape[-1]):
         total += values[..., slot]

@@ -220,13 +220,10 @@ first four columns, and no preload."""
 def preload_column(tables: np.ndarray) -> np.ndarray:
     """S̄ = Σ_j s̄_j (N,) of kernel tables (:data:`SLOT_ROWS`): the pairs' preload at the
     samples, zeros without slot columns. Summed column by column, in the kernels' order
-    (:func:`slot_preload`; numpy's sum along the rows of the strided columns took 12 ms of a
-    live fault change on the revolution tables, this 5).
+    (:func:`slot_preload`, ``friction.slot_sum``; numpy's sum along the rows of the strided
+    columns took 12 ms of a live fault change on the revolution tables, this 5).
     """
-    preload = np.zeros(tables.shape[0])
-    for r in range(SLOT_ROWS + 1, tables.shape[1], 2):
-        preload += tables[:, r]
-    return preload
+    return friction.slot_sum(tables[:, SLOT_ROWS + 1::2])
 
 
 @inline_jit
