@@ -135,9 +135,9 @@ class Faults:
         without a pair in contact); the spall within the active profile and, on a broken
         tooth, not wholly on the part broken off (it would be labelled and change nothing),
         its length and centre whenever one of its fields is set (a spall still without its
-        width too); an accuracy grade for gears
-        within ISO 1328-1's scope (``accuracy.FlankTolerances.of``); wear depth and
-        eccentricity at most :data:`MAX_DEVIATION_MODULES` modules.
+        width too); an accuracy grade for gears within ISO 1328-1's scope
+        (``accuracy.FlankTolerances.of``); wear depth and eccentricity at most
+        :data:`MAX_DEVIATION_MODULES` modules.
         """
         for prefix in ("crack", "spall", "breakage"):
             gear, tooth = getattr(self, f"{prefix}_gear"), getattr(self, f"{prefix}_tooth")
@@ -232,10 +232,6 @@ class Faults:
         return self
 
 
-ECCENTRICITIES = ("eccentricity_driving_m", "eccentricity_driven_m")
-"""The two eccentricity fields, bounded together (:meth:`Faults.checked`)."""
-
-
 def gear_limit(name: str, cfg: Mapping[str, Any]) -> str | None:
     """What the gears of ``cfg`` allow the fault field ``name``, where it is less than its
     schema range (a tooth index below the gear's teeth, a crack within the tooth, 0.1 module of
@@ -247,8 +243,10 @@ def gear_limit(name: str, cfg: Mapping[str, Any]) -> str | None:
     spec = SCHEMA.get(name)
     if spec is None or spec.group != "faults" or spec.high is None:
         return None
-    if name in ECCENTRICITIES:        # two bounds: the tighter is told (the probe meets the
-        return _eccentricity_limit(name, cfg)     # 0.1 module first, an outside review)
+    # an eccentricity has two bounds, both gears' bounded together: the tighter is told (the
+    # probe meets the 0.1 module first, an outside review)
+    if name in SIZE_FIELDS["eccentricity"]:
+        return _eccentricity_limit(name, cfg)
     # the schema's largest value (an exclusive bound's float below it: the schema's own
     # refusal told twice, an outside review)
     high = math.nextafter(spec.high, -math.inf) if spec.exclusive else spec.high
@@ -272,7 +270,7 @@ def _eccentricity_limit(name: str, cfg: Mapping[str, Any]) -> str | None:
     """
     try:
         pair = GearPair.from_config(cfg)
-        other = next(n for n in ECCENTRICITIES if n != name)
+        other = next(n for n in SIZE_FIELDS["eccentricity"] if n != name)
         mate = float(cfg.get(other, 0.0))
     except (KeyError, TypeError, ValueError, GearVibrationError):
         return None
