@@ -95,6 +95,13 @@ def _mapping(field: str, value: Any) -> dict[str, Any]:
     return dict(value)
 
 
+def named(where: str, exc: ParameterError) -> ParameterError:
+    """``exc`` renamed ``<where>.<parameter>``: where in the fleet the value was set (a
+    gearbox, ``defaults``).
+    """
+    return ParameterError(f"{where}.{exc.name}", exc.value, exc.allowed)
+
+
 def _checked(field: str, base: Mapping[str, Any], changes: Mapping[str, Any]) -> dict[str, Any]:
     """``params.updated(base, changes)`` with the error renamed ``<field>.<parameter>``."""
     try:
@@ -102,7 +109,7 @@ def _checked(field: str, base: Mapping[str, Any], changes: Mapping[str, Any]) ->
         return params.updated(base, {k: v for k, v in changes.items()
                                      if not params.is_ros_own(k)})
     except ParameterError as exc:
-        raise ParameterError(f"{field}.{exc.name}", exc.value, exc.allowed) from None
+        raise named(field, exc) from None
 
 
 def parse(doc: Any, assignments: Iterable[str] = (), check: bool = False) -> Fleet:
@@ -187,7 +194,7 @@ def _check_runs(fleet: Fleet, defaults: Mapping[str, Any], overrides: Mapping[st
             elif exc.name not in own and exc.name in defaults:
                 where = f"defaults.{exc.name}"
             else:
-                raise ParameterError(f"{name}.{exc.name}", exc.value, exc.allowed) from None
+                raise named(name, exc) from None
             raise ParameterError(where, exc.value, f"for {name}: {exc.allowed}") from None
 
 

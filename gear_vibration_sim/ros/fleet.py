@@ -78,7 +78,7 @@ class GearboxFleet(Node):
                 for made in self.gearboxes:
                     made.destroy_node(discard_recording=True)
                 super().destroy_node()
-                raise ParameterError(f"{name}.{exc.name}", exc.value, exc.allowed) from None
+                raise fleet_config.named(name, exc) from None
         cfg = self.gearboxes[0].cfg
         integrate.advance_all([integrate.Stepper(dict(cfg))], [1])   # compile (or load) now
         self._tick_s = 1.0 / cfg["publish_rate_hz"]
