@@ -459,6 +459,34 @@ def acting_fields(cfg: Mapping[str, Any]) -> tuple[tuple[str, Any], ...]:
                  for p in FIELDS if p.name.startswith(f"{kind}_") and acts(p.name))
 
 
+def _kind(name: str) -> str:
+    """The fault kind (:data:`KINDS`) a fault field belongs to."""
+    return next(k for k in KINDS if name.startswith(f"{k}_"))
+
+
+def _set_fields(old: Mapping[str, Any], new: Mapping[str, Any],
+                kinds: set[str]) -> tuple[str, ...]:
+    """The fields of the fault kinds ``kinds`` set to another value from ``old`` to ``new``
+    (a phase compared as the angle it is, :func:`turn_deg`).
+    """
+    def differs(field: Param) -> bool:
+        a, b = old.get(field.name, field.default), new.get(field.name, field.default)
+        return (turn_deg(a) != turn_deg(b) if field.name.startswith("eccentricity_phase_")
+                else a != b)
+
+    return tuple(p.name for p in FIELDS if _kind(p.name) in kinds and differs(p))
+
+
+def changed(old: Mapping[str, Any], new: Mapping[str, Any]) -> tuple[str, ...]:
+    """The fault fields set to another value from configuration ``old`` to ``new`` of the
+    faults whose acting fields (:func:`acting_fields`) differ (empty: the same faults); where
+    :func:`replacement` names none, a fault appeared or grew in place.
+    """
+    before, after = dict(acting_fields(old)), dict(acting_fields(new))
+    kinds = {_kind(n) for n in {*before, *after} if before.get(n) != after.get(n)}
+    return _set_fields(old, new, kinds)
+
+
 def replacement(old: Mapping[str, Any], new: Mapping[str, Any]) -> tuple[str, ...]:
     """The fault fields whose change from configuration ``old`` to ``new`` puts other gears in,
     rather than lets damage grow on the running ones (empty: the same gears): a fault of
@@ -475,28 +503,19 @@ def replacement(old: Mapping[str, Any], new: Mapping[str, Any]) -> tuple[str, ..
     before, after = dict(acting_fields(old)), dict(acting_fields(new))
     sizes = {f for kind, fields in SIZE_FIELDS.items() if kind != "accuracy" for f in fields}
 
-    def kind(name: str) -> str:
-        return next(k for k in KINDS if name.startswith(f"{k}_"))
-
     def kept(name: str, value: Any) -> bool:      # a spall as a whole, below
         if name not in after:
             return False
         return after[name] >= value if name in sizes else after[name] == value
 
-    accuracy = {n: v for n, v in before.items() if kind(n) == "accuracy"}
+    accuracy = {n: v for n, v in before.items() if _kind(n) == "accuracy"}
     replaced = {"accuracy"} if accuracy != {n: v for n, v in after.items()
-                                             if kind(n) == "accuracy"} else set()
-    replaced |= {kind(n) for n, v in before.items()
-                 if kind(n) not in ("accuracy", "spall") and not kept(n, v)}
+                                             if _kind(n) == "accuracy"} else set()
+    replaced |= {_kind(n) for n, v in before.items()
+                 if _kind(n) not in ("accuracy", "spall") and not kept(n, v)}
     if "spall_length_m" in before and not _spall_within(old, new):
         replaced.add("spall")
-
-    def differs(field: Param) -> bool:         # as set; a phase as the angle it is
-        a, b = old.get(field.name, field.default), new.get(field.name, field.default)
-        return (turn_deg(a) != turn_deg(b) if field.name.startswith("eccentricity_phase_")
-                else a != b)
-
-    return tuple(p.name for p in FIELDS if kind(p.name) in replaced and differs(p))
+    return _set_fields(old, new, replaced)
 
 
 def _spall_within(old: Mapping[str, Any], new: Mapping[str, Any]) -> bool:

@@ -706,7 +706,10 @@ def test_other_gears_put_in_live_start_na4s_ensemble_afresh(tmp_path, capsys):
     Gaussian 3 as their FM4 does (perfect teeth: a near-Gaussian residue, each block's
     estimate spread by sqrt(24/1024) = 0.15); with the class 6 ensemble kept, the grade
     change alone read 1e-15 to 5e-15 (an outside review of the node's monitor). A crack set
-    live is damage: nothing is cut for it."""
+    live is damage on the same gears: its switch is cut as well (a note says so, no block
+    holds it, the next starts a settling time later) and NA4's ensemble goes on: the healthy
+    blocks' smaller residual variance in its denominator lifts the cracked blocks' NA4 above
+    their FM4."""
     pytest.importorskip("rclpy")
     from test_operating import record_with_change
 
@@ -726,10 +729,17 @@ def test_other_gears_put_in_live_start_na4s_ensemble_afresh(tmp_path, capsys):
     assert np.all((a["na4"][after] > 2.4) & (a["na4"][after] < 3.6)), a["na4"]
     assert abs(np.mean(a["na4"][after]) - np.mean(a["fm4"][after])) < 0.3, a
     cracked = tmp_path / "cracked.mcap"
-    record_with_change(cracked, params.defaults(), {"crack_depth_m": 1e-3}, 31, 40)
+    changed_at = record_with_change(cracked, params.defaults(), {"crack_depth_m": 1e-3}, 31, 75)
     assert main(["monitor", str(cracked), "--gear", "driving", "--revolutions", "5",
                  "--out", str(out)]) == 0
-    assert "put in" not in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "put in" not in err and (
+        f"a fault grows in place at {changed_at:.6f} s (a live change of crack_depth_m): no "
+        f"block spans it, the next starts {settle_s:.4g} s after it, NA4 trending on" in err)
+    a = table(out)
+    before, after = a["end_s"] <= changed_at, a["start_s"] >= changed_at + settle_s
+    assert np.all(before | after) and np.count_nonzero(before) >= 2
+    assert np.count_nonzero(after) >= 3 and np.all(a["na4"][after] > a["fm4"][after])
 
 
 def test_a_mates_fault_added_live_is_noted_too(tmp_path, capsys):

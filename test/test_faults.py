@@ -515,6 +515,23 @@ def test_a_change_replaces_the_gears_unless_damage_appears_or_grows_in_place(old
     assert F.replacement(before, before) == ()
 
 
+def test_a_change_of_the_faults_names_the_fields_set_of_the_faults_it_changes():
+    """faults.changed, where the monitor cuts a fault's growth: the fields set anew of each
+    fault that acts before or after with other values; a field of no fault (a crack's tooth
+    without a depth), an operating condition and a phase a whole turn on change none."""
+    before = {**params.defaults(), **SPALLED, **ECCENTRIC}
+    assert F.changed(before, before) == ()
+    assert F.changed(before, {**before, "crack_depth_m": 1e-3, "load_torque_nm": 300.0}) == (
+        "crack_depth_m",)
+    assert F.changed(before, {**before, "crack_tooth": 3, "speed_rpm": 900.0}) == ()
+    assert F.changed(before, {**before, "spall_length_m": 2e-3, "spall_width_ratio": 0.3}) == (
+        "spall_length_m",)
+    assert F.changed(before, {**before, "eccentricity_phase_driving_deg": -329.9}) == ()
+    assert F.changed(before, {**before, "eccentricity_driving_m": 0.0,
+                              "eccentricity_phase_driving_deg": 0.0}) == (
+        "eccentricity_driving_m", "eccentricity_phase_driving_deg")
+
+
 def test_a_replacement_names_the_fields_that_made_it():
     """Of a change that also grows a crack and steps the load, the fields named are those
     that put the other gears in (monitor's note lists them)."""

@@ -92,6 +92,42 @@ def test_no_block_spans_samples_of_unknown_angle_and_each_run_is_monitored_as_al
         complete_revolutions(theta[gap.stop + MARGIN_SAMPLES + 1:-MARGIN_SAMPLES])[1]) == 22
 
 
+def test_a_cut_at_a_kept_time_skips_its_stretch_and_keeps_na4s_ensemble():
+    """A fault that grows at 0.5 s (amplitude 0.1 -> 0.4 on one tooth) cut as the ``monitor``
+    command cuts it, one unknown sample there, listed in ``kept_s``: no block spans it, the
+    next starts ``step_settle_s`` after it, and NA4's denominator goes on over every block
+    of the run (each block's NA4 its residual's fourth moment over the mean squared variance
+    of all blocks so far: Zakrajsek's trend across the growth), while the same cut not listed
+    restarts it (the blocks after it as alone). The same through BlockMonitor.restart."""
+    t, x, theta = run(fault_tooth=3, fault_amplitude=0.1)
+    grown = run(fault_tooth=3, fault_amplitude=0.4)[1]
+    cut = int(np.searchsorted(t, 0.5))
+    x = np.where(t < t[cut], x, grown)
+    angle = theta.copy()
+    angle[cut] = np.nan
+    kept = monitor_signal(t, x, angle, TEETH, N, 1024, step_settle_s=0.03, kept_s=(0.5,))
+    fresh = monitor_signal(t, x, angle, TEETH, N, 1024, step_settle_s=0.03)
+    later = [b for b in kept if b.start_s > 0.5]
+    assert len(later) >= 3 and len(kept) > len(later) >= 3
+    assert all(b.end_s <= t[cut] or b.start_s >= t[cut] + 0.03 for b in kept)
+    assert [b.first_revolution for b in kept] == [b.first_revolution for b in fresh]
+    variance = [float(np.var(b.components.residual)) for b in kept]
+    na4 = [np.mean(b.components.residual ** 4) / np.mean(variance[:i + 1]) ** 2
+           for i, b in enumerate(kept)]
+    np.testing.assert_allclose([b.indicators.na4 for b in kept], na4, rtol=1e-9)
+    first_fresh = fresh[len(kept) - len(later)]       # restarted: its own reference
+    residual = first_fresh.components.residual
+    assert first_fresh.indicators.na4 == pytest.approx(
+        np.mean((residual - residual.mean()) ** 4) / np.var(residual) ** 2, rel=1e-9)
+    assert later[0].indicators.na4 > 1.5 * first_fresh.indicators.na4    # the smaller fault's
+    monitor = BlockMonitor(TEETH, 1024, N)
+    live = monitor.feed(t[:cut], x[:cut], theta[:cut])
+    monitor.restart(0.5 + 0.03, continuous=True, keep_ensemble=True)
+    live += monitor.feed(t[cut:], x[cut:], theta[cut:])
+    assert [b.first_revolution for b in live] == [b.first_revolution for b in kept]
+    np.testing.assert_allclose(values(live), values(kept), rtol=1e-9)
+
+
 def test_a_monitor_holds_at_most_one_block_of_samples():
     t, x, theta = run()
     monitor = BlockMonitor(TEETH, 1024, N)

@@ -466,18 +466,24 @@ def test_the_monitor_grid_holds_the_slowest_speed_of_the_run():
 @pytest.mark.parametrize("start, change", [({}, {"load_torque_nm": 300.0}),
                                            ({"accuracy_grade": 6}, {"accuracy_grade": 0})],
                          ids=["load", "other_gears"])
-def test_a_live_change_restarts_the_blocks_after_its_transient_and_a_growing_fault_not(
+def test_a_live_change_restarts_the_blocks_after_its_transient_and_a_growing_fault_keeps_na4(
         start, change):
     """A live load change (100 -> 300 N·m: another operating condition) or other gears put in
     (ISO class 6 teeth, then class 0: faults.replacement): the monitor's blocks after it are those
     that the samples from the change alone give, from a settling time after it (the transient
     stays out) with NA4's own ensemble, the revolutions counted from the run's start
     (monitor_signal of those samples on the run's unwrapped angle: a second run of the same
-    pipeline). A live crack later is damage on the running gears: the blocks go on, the same
-    second run's, NA4 trending the fault. Each block is labelled with the load it ran at. With
-    the class 6 ensemble kept (an outside review), the perfect teeth's NA4 read 0.32, then
-    1e-15 to 5e-15, against 2.6-3.2 for their near-Gaussian residue."""
+    pipeline). A live crack later is damage on the running gears: no block holds its switch
+    either (the next starts a settling time after it; a block holding a wear step's transient
+    had inflated the ensemble's variance: NA4 0.005-0.010 for the rest of the run, an outside
+    review), and NA4's ensemble goes on, trending the fault: each later block's NA4 is its
+    residual's fourth moment over the mean squared variance of every block since the first
+    change (Zakrajsek 1993, computed here from the blocks' residuals). Each block is labelled
+    with the load it ran at. With the class 6 ensemble kept (an outside review), the perfect
+    teeth's NA4 read 0.32, then 1e-15 to 5e-15, against 2.6-3.2 for their near-Gaussian
+    residue."""
     from gear_vibration_sim.monitoring import FIELDS, monitor_signal
+    from gear_vibration_sim.monitoring.indicators import central_moment
     from gear_vibration_sim.ros import live_views
 
     stream = SensorStream(params.updated(CFG, {"monitor_revolutions": 2, **start}))
@@ -485,10 +491,12 @@ def test_a_live_change_restarts_the_blocks_after_its_transient_and_a_growing_fau
     change_s = stream.stepper.time_s
     stream.update(params.updated(stream.cfg, change))
     since = _run(stream, 40, first=26)
+    crack_s = stream.stepper.time_s
     stream.update(params.updated(stream.cfg, {"crack_depth_m": 1e-3}))
     since += _run(stream, 20, first=66)
     rows = np.vstack(_waveform(out + since))
     angle = np.unwrap(rows[:, integrate.CHANNELS.index("driving_angle_rad")])
+    angle[np.searchsorted(rows[:, 0], crack_s)] = np.nan      # the crack's cut
     x = rows[:, integrate.CHANNELS.index(integrate.vibration_channel(integrate.CHANNELS))]
     settle_s = live_views.monitor_settling_s(stream.cfg, integrate.CHANNELS,
                                              stream.stepper.system)
@@ -496,7 +504,17 @@ def test_a_live_change_restarts_the_blocks_after_its_transient_and_a_growing_fau
     load = rows[:, integrate.CHANNELS.index("load_torque_nm")]
     alone = monitor_signal(rows[later, 0], x[later], angle[later], CFG["teeth_sun"], 2,
                            points=stream.monitor.points, settle_s=change_s + settle_s,
-                           load_torque_nm=load[later])
+                           step_settle_s=settle_s, load_torque_nm=load[later],
+                           kept_s=(crack_s,))
+    cracked = [b for b in alone if b.start_s > crack_s]
+    assert len(cracked) >= 3 and cracked[0].start_s >= crack_s + settle_s
+    assert all(b.end_s <= crack_s or b.start_s >= crack_s + settle_s for b in alone)
+    variances = [central_moment(b.components.residual, 2) for b in alone]
+    for b in cracked:
+        k = alone.index(b)
+        assert b.indicators.na4 == pytest.approx(
+            central_moment(b.components.residual, 4) / np.mean(variances[:k + 1]) ** 2,
+            rel=1e-9)
     live = [dict(zip(FIELDS, m.message.data, strict=True))
             for m in _topic(since, "condition_indicators")]
     assert len(live) >= 12 and len(alone) - 1 <= len(live) <= len(alone)

@@ -329,7 +329,7 @@ def _nearest_time(time_s: np.ndarray, t: float) -> float:
 
 
 def cut_at_condition_steps(run: Run, configs: Sequence[dict[str, Any]], angle: np.ndarray,
-                           settle_s: float) -> np.ndarray:
+                           settle_s: float) -> tuple[np.ndarray, tuple[float, ...]]:
     """``angle`` (unwrapped, so that revolutions count on) with the sample at each step of the
     run's speed or load made unknown (NaN): where its configuration's profiles and an MCAP
     recording's live changes (:attr:`Run.changes`) step
@@ -337,7 +337,10 @@ def cut_at_condition_steps(run: Run, configs: Sequence[dict[str, Any]], angle: n
     ``settle_s`` too), and at each live change that puts other gears in
     (``faults.replacement``), so that no block spans an operating condition's change or two
     gear sets and the next starts after its transient, with NA4's own ensemble
-    (docs/monitoring.md). ``configs``: the run's configuration, then the one after each of
+    (docs/monitoring.md); and the times of the live changes of the faults that grow in place
+    alone (no other cut there), cut the same way, after which NA4's ensemble goes on
+    (``monitor_signal``'s ``kept_s``): no block holds the gear's two states and the switch's
+    transient. ``configs``: the run's configuration, then the one after each of
     its live changes. Where the run's
     operating channels (``integrate.OPERATING_CHANNELS``) depart from what that configuration
     applies (``operating.condition_values``: a CSV without its parameters given, a file of a
@@ -369,17 +372,26 @@ def cut_at_condition_steps(run: Run, configs: Sequence[dict[str, Any]], angle: n
                  f"({'a live change' if step_s in live else 'the configuration'})"]
         for step_s in condition_steps(cfg, changes, float(time_s[0]), float(time_s[-1]),
                                       settle_s, run.profiles_start_s)}
+    grown: dict[float, str] = {}
     for (change_s, _), old, new in zip(changes, configs[:-1], configs[1:], strict=True):
+        if not time_s[0] < change_s < time_s[-1]:
+            continue
         fields = faults.replacement(old, new)
-        if time_s[0] < change_s < time_s[-1] and fields:
+        if fields:
             steps.setdefault(change_s, []).append(
                 f"other gears are put in at {change_s:.6f} s (a live change of "
                 f"{', '.join(fields)})")
-    for step_s in sorted(steps):
+        elif grew := faults.changed(old, new):
+            grown[change_s] = (f"a fault grows in place at {change_s:.6f} s (a live change of "
+                               f"{', '.join(grew)})")
+    kept = tuple(t for t in sorted(grown) if t not in steps)
+    for step_s in sorted({*steps, *grown}):
         angle[min(int(np.searchsorted(time_s, step_s)), angle.size - 1)] = np.nan
-        print(f"gear-vibration-sim monitor: note: {' and '.join(steps[step_s])}: no block "
-              f"spans it, the next starts {settle_s:.4g} s after it", file=sys.stderr)
-    return angle
+        said = [*steps.get(step_s, []), *([grown[step_s]] if step_s in grown else [])]
+        print(f"gear-vibration-sim monitor: note: {' and '.join(said)}: no block spans it, "
+              f"the next starts {settle_s:.4g} s after it"
+              f"{', NA4 trending on' if step_s in kept else ''}", file=sys.stderr)
+    return angle, kept
 
 
 def run(args: argparse.Namespace) -> int:
@@ -510,7 +522,7 @@ def indicators(path: Path, args: argparse.Namespace, profile_folder: Path,
               "speed change for once-per-revolution pulses): the angle is not known there and "
               "no block spans it", file=sys.stderr)
     step_settle_s = settling_time_s(cfg, housing=channel == VIBRATION_CHANNELS[0])
-    angle = cut_at_condition_steps(recording, configs, angle, step_settle_s)
+    angle, kept_s = cut_at_condition_steps(recording, configs, angle, step_settle_s)
     time_s, x = recording.column("time_s"), recording.column(channel)
     settle_s = step_settle_s
     if after_cut:        # the pulses before the first stretch were cut: a step's transient
@@ -543,7 +555,7 @@ def indicators(path: Path, args: argparse.Namespace, profile_folder: Path,
             else None)
     blocks = monitor_signal(time_s, x, angle, teeth, revolutions, points,
                             settle_s=settle_s, step_settle_s=step_settle_s,
-                            load_torque_nm=load)
+                            load_torque_nm=load, kept_s=kept_s)
     return Monitored(blocks, np.array([b.values() for b in blocks]), channel, teeth, points,
                      revolutions)
 

@@ -149,12 +149,15 @@ class BlockMonitor:
         return int(self._angle.size)
 
     def restart(self, settle_s: float | None = None, continuous: bool = False,
-                points: int | None = None, revolutions: int | None = None) -> None:
+                points: int | None = None, revolutions: int | None = None,
+                keep_ensemble: bool = False) -> None:
         """Start a new stretch of blocks: the next starts at the first whole revolution fed at
         or after ``settle_s`` (s; None: the present one), the end of what interrupted them (a
         step's transient), with :data:`MARGIN_SAMPLES` samples before it, and NA4's ensemble
         starts afresh (its running variance held one operating condition of one gear set:
-        Zakrajsek 1993, the blocks of a run at one speed and load). The samples fed so far that
+        Zakrajsek 1993, the blocks of a run at one speed and load), unless ``keep_ensemble``
+        (the same gears and conditions, a fault grown on them: NA4 trends the damage, and no
+        block holds the two states and the transient between them). The samples fed so far that
         no block has used are forgotten: those fed next do not continue them (an angle not known
         in between), unless ``continuous`` (a live change of the operating conditions or of the
         gears: the angle, wrapped or not, counts its revolutions on). ``points``: a new grid of
@@ -173,7 +176,8 @@ class BlockMonitor:
         if not continuous:
             self._turned = np.zeros(0)
         self._next = None
-        self._variances = []
+        if not keep_ensemble:
+            self._variances = []
 
     def _keep(self, start: int) -> None:
         """Forget the samples held before index ``start``."""
@@ -294,8 +298,8 @@ def block_revolutions(time_s: np.ndarray, angle_rad: np.ndarray, settle_s: float
 def monitor_signal(time_s: np.ndarray, x: np.ndarray, angle_rad: np.ndarray, teeth: int,
                    revolutions: int, points: int | None = None,
                    shaft_orders: int = SHAFT_ORDERS, settle_s: float = 0.0,
-                   step_settle_s: float = 0.0, load_torque_nm: np.ndarray | None = None
-                   ) -> list[Block]:
+                   step_settle_s: float = 0.0, load_torque_nm: np.ndarray | None = None,
+                   kept_s: np.ndarray | tuple[float, ...] = ()) -> list[Block]:
     """Every complete block of a recorded signal (``points`` per revolution: by default for the
     run's slowest revolution, :func:`~.tsa.samples_per_revolution`), the first starting at or
     after ``settle_s``. Samples whose angle is NaN (not known: a tachometer's speed steps and
@@ -303,8 +307,11 @@ def monitor_signal(time_s: np.ndarray, x: np.ndarray, angle_rad: np.ndarray, tee
     angle (:func:`~.tsa.known_runs`) is fed on its own (:meth:`BlockMonitor.restart`), its
     blocks from ``step_settle_s`` after its first sample (s: the transient of the step in the
     gap) and with NA4's own ensemble. A wrapped angle's revolutions are counted afresh in each
-    run (the turns in a gap are not known); an unwrapped one's count on. ``load_torque_nm``
-    (N·m per sample, optional): each block's mean load (:attr:`Block.load_torque_nm`).
+    run (the turns in a gap are not known); an unwrapped one's count on. ``kept_s``: the times
+    (s) of cuts across which NA4's ensemble goes on (a fault grown in place: the same gears), each
+    made a single unknown sample, the first at or after it; a run after such a gap alone keeps
+    the ensemble. ``load_torque_nm`` (N·m per sample, optional): each block's mean load
+    (:attr:`Block.load_torque_nm`).
     """
     time_s, x, angle_rad = (np.asarray(a, dtype=float) for a in (time_s, x, angle_rad))
     load = None if load_torque_nm is None else np.asarray(load_torque_nm, dtype=float)
@@ -313,9 +320,13 @@ def monitor_signal(time_s: np.ndarray, x: np.ndarray, angle_rad: np.ndarray, tee
     monitor = BlockMonitor(teeth, points, revolutions, shaft_orders, settle_s)
     runs = known_runs(angle_rad)
     blocks = []
+    kept = set(np.searchsorted(time_s, np.asarray(kept_s, dtype=float)).tolist())
+    previous = None
     for run, settled in zip(runs, _settled(time_s, runs, settle_s, step_settle_s),
                             strict=True):
-        monitor.restart(settled)
+        gap = range(0 if previous is None else previous.stop, run.start)
+        monitor.restart(settled, keep_ensemble=len(gap) == 1 and gap[0] in kept)
+        previous = run
         blocks += monitor.feed(time_s[run], x[run], angle_rad[run],
                                None if load is None else load[run])
     return blocks

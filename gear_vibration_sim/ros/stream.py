@@ -150,10 +150,12 @@ class SensorStream:
             return old is None or any(cfg[n] != old[n] for n in names)
 
         # another operating condition, or other gears (a fault gone, shrunk or moved, the
-        # teeth's accuracy changed): blocks after the transient, with NA4's own ensemble
+        # teeth's accuracy changed): blocks after the transient, with NA4's own ensemble; a
+        # fault grown in place: blocks after the transient, NA4's ensemble kept
         restarted = old is not None and (profiles.restarts(old, cfg)
                                      or bool(faults.replacement(old, cfg)))
-        if restarted:
+        grown = old is not None and not restarted and bool(faults.changed(old, cfg))
+        if restarted or grown:
             self._changed_s = self.stepper.time_s
         speed = self.stepper.speed_profile
         self._settle_s = live_views.monitor_settling_s(cfg, integrate.CHANNELS,
@@ -183,6 +185,8 @@ class SensorStream:
             self.monitor.restart(
                 self._settled_s(), continuous=True,
                 points=max(self.monitor.points, live_views.monitor_points(cfg, speed)))
+        elif self.monitor is not None and grown:
+            self.monitor.restart(self._settled_s(), continuous=True, keep_ensemble=True)
         if changed("channels"):
             self._select(integrate.selected_channels(cfg["channels"]))
         present = faults.Faults.from_config(cfg)
@@ -193,7 +197,8 @@ class SensorStream:
     def _settled_s(self) -> float:
         """When the monitor's blocks may start (s) for a monitor (re)started now: a settling
         time after the latest of the run's start, the last live change of the operating
-        conditions or of the gears (``faults.replacement``) and the running profiles' last
+        conditions, of the gears (``faults.replacement``) or of their faults (``faults
+        .changed``) and the running profiles' last
         step before now (``operating.profile_steps``, as ``_monitor_rows`` finds them): a live
         ``monitor_*`` change let blocks start within such a transient (an outside review).
         """
@@ -528,8 +533,11 @@ class SensorStream:
         operating condition), the revolutions counted on, on a finer grid when the gear may now
         turn slower than the present one holds (``live_views.monitor_points``); so does a
         change that puts other gears in (``faults.replacement``: a fault gone, shrunk or moved,
-        the teeth's accuracy changed); a fault appearing or growing in place keeps both (NA4
-        trends the fault's growth).
+        the teeth's accuracy changed); a fault appearing or growing in place restarts the
+        blocks a settling time later too, keeping NA4's ensemble (NA4 trends the fault's
+        growth; a block that held the two states and the switch's transient had inflated the
+        ensemble's variance: NA4 0.005-0.010 for the rest of the run after a wear step, an
+        outside review).
         """
         old = dict(self.cfg)
         self.stepper.apply(prepared)
