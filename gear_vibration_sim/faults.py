@@ -128,16 +128,17 @@ class Faults:
     def checked(self, pair: GearPair) -> Faults:
         """``self`` if every fault fits ``pair``, else :class:`ParameterError` naming the field.
 
-        Tooth indices below the gear's number of teeth; the crack in an external tooth, not
-        past its centre line (q sin υ ≤ h_r) and, along the centre line, within the tooth's
-        height (q cos υ ≤ r_a − r_f: a shallow crack longer than that leaves the tooth); the
-        breakage within :func:`max_breakage_ratio` with the eccentricities (no instant
-        without a pair in contact); the spall within the active profile and, on a broken
-        tooth, not wholly on the part broken off (it would be labelled and change nothing),
-        its length and centre whenever one of its fields is set (a spall still without its
-        width too); an accuracy grade for gears within ISO 1328-1's scope
-        (``accuracy.FlankTolerances.of``); wear depth and eccentricity at most
-        :data:`MAX_DEVIATION_MODULES` modules.
+        Tooth indices below the gear's number of teeth; wear depth and eccentricity at most
+        :data:`MAX_DEVIATION_MODULES` modules, the eccentricities' sum short of the next pair's
+        contact (``eccentric_overlap_m``); the crack in an external tooth, not past its centre
+        line (q sin υ ≤ h_r) and, along the centre line, within the tooth's height (q cos υ ≤
+        r_a − r_f, r_a less the addendum share broken off a tooth broken too: a shallow crack
+        longer than that leaves the tooth); the breakage within :func:`max_breakage_ratio`
+        with the eccentricities (no instant without a pair in contact); the spall within the
+        active profile and, on a broken tooth, not wholly on the part broken off (it would be
+        labelled and change nothing), its length and centre whenever one of its fields is set
+        (a spall still without its width too); an accuracy grade for gears within ISO
+        1328-1's scope (``accuracy.FlankTolerances.of``).
         """
         for prefix in ("crack", "spall", "breakage"):
             gear, tooth = getattr(self, f"{prefix}_gear"), getattr(self, f"{prefix}_tooth")
@@ -145,14 +146,36 @@ class Faults:
             if tooth >= teeth:
                 raise ParameterError(f"{prefix}_tooth", tooth,
                                      f"0 ≤ {prefix}_tooth < {teeth} (teeth of the {gear} gear)")
+        # each field's own bounds first: the breakage's bound below holds with them (an
+        # eccentricity beyond its own was refused in the breakage's words, an outside
+        # review)
+        for name in ("wear_depth_driving_m", "wear_depth_driven_m", "eccentricity_driving_m",
+                     "eccentricity_driven_m"):
+            if getattr(self, name) > deviation_limit_m(pair):
+                raise ParameterError(name, getattr(self, name), _deviation_bound(name, pair))
+        both = self.eccentricity_driving_m + self.eccentricity_driven_m
+        if both > 0 and both >= (overlap := eccentric_overlap_m(pair)):
+            name = ("eccentricity_driving_m" if self.eccentricity_driving_m
+                    else "eccentricity_driven_m")
+            raise ParameterError(name, getattr(self, name),
+                                 "eccentricity_driving_m + eccentricity_driven_m < "
+                                 f"{inside(overlap, 'high')} m (now {both:g} m): beyond it the "
+                                 "contact shift brings the next tooth pair into contact "
+                                 f"before the last leaves (contact ratio "
+                                 f"{pair.contact_ratio:.4f}: {pair.max_pairs + 1} pairs at once)")
         if self.has_crack:
             cracked = gear_number(self.crack_gear)
             tooth = Tooth.of(pair, cracked)
             if tooth.internal:
                 raise ParameterError("crack_gear", self.crack_gear, "the driving gear: the "
                                      "crack model is for external teeth, not the ring")
+            # a tooth broken too is as high as the breakage left it (an outside review)
+            broken = (self.has_breakage and (self.breakage_gear, self.breakage_tooth)
+                      == (self.crack_gear, self.crack_tooth))
+            lost = (self.breakage_ratio * pair.addendum_coefficient * pair.module_m if broken
+                    else 0.0)
             height = ((pair.addendum_radius_1_m if cracked == 1 else pair.addendum_radius_2_m)
-                      - tooth.root_radius_m)
+                      - lost - tooth.root_radius_m)
             angle = math.radians(self.crack_angle_deg)
             centre = max_crack_depth_m(tooth, angle)
             along = math.inf if math.cos(angle) < 1e-12 else height / math.cos(angle)
@@ -161,7 +184,8 @@ class Faults:
                           f"{self.crack_angle_deg:g} deg; beyond it the straight-crack model "
                           "does not apply" if centre <= along else
                           f"at {self.crack_angle_deg:g} deg a longer crack runs past the "
-                          f"tooth's height ({height:.4g} m, root to tip circle) along its "
+                          f"tooth's height ({height:.4g} m, root to tip circle"
+                          f"{', what the breakage left' if broken else ''}) along its "
                           "centre line, out of the tooth the model describes")
                 raise ParameterError("crack_depth_m", self.crack_depth_m,
                                      f"crack_depth_m ≤ {inside(min(centre, along), 'high')} "
@@ -213,22 +237,6 @@ class Faults:
                 if self.has_accuracy(gear):
                     FlankTolerances.of(self.accuracy_grade, teeth * pair.module_m,
                                        pair.module_m)
-        limit = MAX_DEVIATION_MODULES * pair.module_m
-        for name in ("wear_depth_driving_m", "wear_depth_driven_m", "eccentricity_driving_m",
-                     "eccentricity_driven_m"):
-            if getattr(self, name) > limit:
-                raise ParameterError(name, getattr(self, name),
-                                     f"{name} ≤ {limit:g} m ({MAX_DEVIATION_MODULES:g} module)")
-        both = self.eccentricity_driving_m + self.eccentricity_driven_m
-        if both > 0 and both >= (overlap := eccentric_overlap_m(pair)):
-            name = ("eccentricity_driving_m" if self.eccentricity_driving_m
-                    else "eccentricity_driven_m")
-            raise ParameterError(name, getattr(self, name),
-                                 "eccentricity_driving_m + eccentricity_driven_m < "
-                                 f"{inside(overlap, 'high')} m (now {both:g} m): beyond it the "
-                                 "contact shift brings the next tooth pair into contact "
-                                 f"before the last leaves (contact ratio "
-                                 f"{pair.contact_ratio:.4f}: {pair.max_pairs + 1} pairs at once)")
         return self
 
 
@@ -263,6 +271,22 @@ def gear_limit(name: str, cfg: Mapping[str, Any]) -> str | None:
     return None
 
 
+def deviation_limit_m(pair: GearPair) -> float:
+    """The largest wear depth or eccentricity (m): :data:`MAX_DEVIATION_MODULES` modules, and
+    the round-off of that product (0.1 × 0.0024 = 0.00023999999999999998: 0.00024 as typed
+    was refused, an outside review).
+    """
+    return MAX_DEVIATION_MODULES * pair.module_m * (1 + 1e-12)
+
+
+def _deviation_bound(name: str, pair: GearPair) -> str:
+    """The refusal's allowed text for a wear depth or eccentricity beyond
+    :func:`deviation_limit_m`: the product to 12 digits, itself allowed.
+    """
+    return (f"{name} ≤ {MAX_DEVIATION_MODULES * pair.module_m:.12g} m "
+            f"({MAX_DEVIATION_MODULES:g} module)")
+
+
 def _eccentricity_limit(name: str, cfg: Mapping[str, Any]) -> str | None:
     """:func:`gear_limit` of an eccentricity: at most :data:`MAX_DEVIATION_MODULES` modules
     and, with the other gear's, below the contact shift that overlaps two pairs
@@ -274,10 +298,9 @@ def _eccentricity_limit(name: str, cfg: Mapping[str, Any]) -> str | None:
         mate = float(cfg.get(other, 0.0))
     except (KeyError, TypeError, ValueError, GearVibrationError):
         return None
-    modules = MAX_DEVIATION_MODULES * pair.module_m
     shift = eccentric_overlap_m(pair)
-    if modules < shift - mate:
-        return f"{name} ≤ {modules:g} m ({MAX_DEVIATION_MODULES:g} module)"
+    if deviation_limit_m(pair) < shift - mate:
+        return _deviation_bound(name, pair)
     if shift - mate <= 0:
         return None                   # the mate's alone is refused, naming the mate
     return (f"{name} < {inside(shift - mate, 'high')} m: with {other} = {mate:g} m, below the "

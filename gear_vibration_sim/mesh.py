@@ -134,9 +134,9 @@ def table_cycles(pair: GearPair, faults: F.Faults) -> int:
 
 def _shift_margin_m(pair: GearPair) -> float:
     """Largest |u1|, |u2| (m) of :func:`faults.eccentric_contact_shift_m` with both gears at
-    the largest eccentricity :data:`faults.MAX_DEVIATION_MODULES` allows (|d2 - d1| <= 2 e).
+    the largest eccentricity allowed (:func:`faults.deviation_limit_m`; |d2 - d1| <= 2 e).
     """
-    d = 2 * F.MAX_DEVIATION_MODULES * pair.module_m
+    d = 2 * F.deviation_limit_m(pair)
     sin_a = math.sin(pair.operating_pressure_angle_rad)
     return d * pair.base_radius_1_m / (pair.centre_distance_m * sin_a) + d / sin_a
 

@@ -664,6 +664,37 @@ def test_the_crack_stays_inside_the_tooth(pair, gear, angle_deg, reach):
     F.Faults(crack_gear=gear, crack_depth_m=printed, crack_angle_deg=angle_deg).checked(pair)
 
 
+def test_a_crack_on_a_broken_tooth_stays_inside_what_is_left_of_it(pair):
+    """A crack along the centre line (0 deg) of a tooth 80 % of whose addendum is broken off
+    spans at most what is left, r_a - 0.8 h_a - r_f (4.64 mm of the 7.2 mm; an outside review
+    found 7 mm accepted): refused beyond with that reason; the whole tooth's height on
+    another tooth."""
+    left = (pair.addendum_radius_1_m - 0.8 * pair.addendum_coefficient * pair.module_m
+            - pair.root_radius_1_m)
+    broken = F.Faults(breakage_ratio=0.8, crack_angle_deg=0.0)
+    dataclasses.replace(broken, crack_depth_m=0.999 * left).checked(pair)
+    with pytest.raises(ParameterError, match="crack_depth_m") as info:
+        dataclasses.replace(broken, crack_depth_m=1.001 * left).checked(pair)
+    assert f"({left:.4g} m, root to tip circle, what the breakage left)" in str(info.value)
+    dataclasses.replace(broken, crack_depth_m=1.5 * left, crack_tooth=1).checked(pair)
+
+
+@pytest.mark.parametrize("module_m", [0.0024, 0.0093, 0.0169, 0.0003])
+def test_a_wear_or_eccentricity_of_a_tenth_of_the_module_as_typed_is_allowed(module_m):
+    """0.1 module typed as its decimal (0.00024 m for a module of 0.0024 m, where 0.1 x 0.0024
+    = 0.00023999999999999998 refused it, an outside review) is accepted, and what a refusal
+    prints is too; an eccentricity beyond its own 0.1 module is refused in its own words,
+    not in the breakage's whose bound it would move (with breakage_ratio 0.7 set)."""
+    cfg = {**params.defaults(), "module_m": module_m}
+    pair = GearPair.from_config(cfg)
+    tenth = float(f"{module_m / 10:.12g}")
+    for name in ("wear_depth_driving_m", "eccentricity_driven_m"):
+        F.Faults.from_config({**cfg, name: tenth}).checked(pair)
+        with pytest.raises(ParameterError, match=name) as info:
+            F.Faults.from_config({**cfg, name: 1.25 * tenth, "breakage_ratio": 0.7}).checked(pair)
+        assert f"{name} ≤ {tenth:.12g} m (0.1 module)" in str(info.value)
+
+
 @pytest.mark.parametrize("gear", ["driving", "driven"])
 def test_the_spall_centres_allowed_put_its_ends_on_the_active_profile(pair, gear):
     """spall_centre_range_m inverts spall_interval: a spall centred at either end of the range
