@@ -329,9 +329,19 @@ def test_a_crack_grows_live_and_one_too_deep_is_refused_naming_the_field(harness
         "crack_angle_deg = 70.0 is refused, because with it parameter 'crack_depth_m' = "
         "0.0039 is not allowed: crack_depth_m ≤ 0.00296"), result.reason
     assert _the_same_everywhere(h, "crack_angle_deg") == 45.0
+    # a request naming it twice is refused whole: only the last value was checked and
+    # applied, the refused 6 mm dropped unseen (an outside review)
+    deep, shallow = (ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=v)
+                     for v in (6e-3, 1e-3))
+    result = _atomic(h, ("crack_depth_m", deep), ("crack_depth_m", shallow))
+    assert not result.successful and result.reason == (
+        "parameter 'crack_depth_m' = [0.006, 0.001] is not allowed: one value of each "
+        "parameter in a request (this one names it 2 times)"), result.reason
+    assert _the_same_everywhere(h, "crack_depth_m") == 3.9e-3
     before = len(h.messages("waveform"))
     h.wait_for(lambda: len(h.messages("waveform")) > before + 5)
     _assert_gap_free(h.waveform())
+
 
 @pytest.mark.parametrize("wrong", [
     ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="abc"),

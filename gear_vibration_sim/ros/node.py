@@ -301,6 +301,15 @@ class GearVibrationNode(Node):
         with self._set_lock:
             changes = {p.name: p.value for p in parameter_list if p.name in params.SCHEMA}
             try:
+                # one value each: of a name given twice only the last was checked and applied,
+                # the other dropped unchecked (an outside review)
+                names = [p.name for p in parameter_list]
+                twice = next((n for n in names if names.count(n) > 1), None)
+                if twice is not None:
+                    raise ParameterError(twice, [p.value for p in parameter_list
+                                                 if p.name == twice],
+                                         "one value of each parameter in a request (this one "
+                                         f"names it {names.count(twice)} times)")
                 # a misspelt name: the closest one, and ROS's own read at start-up only (rclpy
                 # answers "Invalid access to undeclared parameter(s): []")
                 undeclared = {p.name: p.value for p in parameter_list
