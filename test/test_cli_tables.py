@@ -164,6 +164,10 @@ def test_tvms_revolution_plot_is_a_png(tmp_path):
     (["tvms", "--revolution", "driving", "--set", "crack_tooth=19", "--set",
       "crack_depth_m=0.001"], "crack_tooth"),
     (["tvms", "--revolution", "driven", "--set", "spall_width_ratio=1"], "spall_width_ratio"),
+    # it wrote the potential-energy table, faults and all, which simulate refuses to run
+    (["tvms", "--revolution", "driven", "--set", "stiffness_model=sinusoidal", "--set",
+      "crack_depth_m=0.001"], "stiffness_model"),
+    (["tvms", "--set", "stiffness_model=sinusoidal"], "stiffness_model"),
 ])
 def test_fault_parameters_where_they_do_nothing_or_do_not_fit_exit_2(tmp_path, capsys, argv,
                                                                      name):

@@ -60,6 +60,11 @@ def run(args: argparse.Namespace) -> int:
     require_suffix("--plot", args.plot, ".png")
     cfg = config_from_args(args, pair=args.pair, fractal_dimension=args.fractal_dimension,
                            stiffness_table_points=args.points)
+    if cfg["stiffness_model"] != "potential-energy":       # it wrote that table, ignoring it
+        raise ParameterError("stiffness_model", cfg["stiffness_model"], "'potential-energy': "
+                             "tvms writes the potential-energy mesh stiffness; the sinusoidal "
+                             "one, 1 - stiffness_variation cos(2 pi mesh phase), has no table "
+                             "(an outside review)")
     pair = GearPair.from_config(cfg)
     deviation = None
     if args.revolution is None:
