@@ -196,6 +196,13 @@ def test_a_sweep_takes_listed_values():
         parse_sweep("housing_mode_gains=1,2", cfg)
     with pytest.raises(ParameterError, match="COUNT a whole number"):
         parse_sweep("crack_depth_m=0:0.0005:0.002", cfg)
+    # one value from START to STOP dropped STOP unsaid; an empty value was told "= None"
+    # (an outside review); one value where they are one is a run
+    for spec in ("crack_depth_m=0:0.001:1", "crack_depth_m=", "crack_depth_m=0,,1e-3"):
+        with pytest.raises(ParameterError, match="COUNT a whole number ≥ 2") as info:
+            parse_sweep(spec, cfg)
+        assert f"'--sweep' = '{spec}'" in str(info.value)
+    assert parse_sweep("crack_depth_m=0.001:0.001:1", cfg) == ("crack_depth_m", [0.001])
 
 
 @pytest.mark.parametrize("args", [["--set", "speed_rpm=-5"], ["--sweep", "speed_rpm=1:2"],

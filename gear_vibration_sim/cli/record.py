@@ -61,8 +61,9 @@ def parse_sweep(text: str, cfg: dict[str, Any]) -> tuple[str, list[Any]]:
     """
     name, sep, spec = text.partition("=")
     name = name.strip()
-    allowed = ("NAME=START:STOP:COUNT (COUNT a whole number ≥ 1 of values evenly from START "
-               "to STOP, NAME numeric) or NAME=V1,V2,... (NAME not an array parameter)")
+    allowed = ("NAME=START:STOP:COUNT (COUNT a whole number ≥ 2 of values evenly from START "
+               "to STOP, 1 where they are one, NAME numeric) or NAME=V1,V2,... (NAME not an "
+               "array parameter, a numeric one's values not empty)")
     param = params.SCHEMA.get(name)
     if sep and param is None:
         raise ParameterError("--sweep", text, params.known_parameter(name))
@@ -72,14 +73,18 @@ def parse_sweep(text: str, cfg: dict[str, Any]) -> tuple[str, list[Any]]:
     try:
         if len(parts) == 3 and param.type in (int, float):
             start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
-            if count < 1 or not (math.isfinite(start) and math.isfinite(stop)):
+            # one value would drop STOP unsaid (an outside review)
+            if count < (1 if start == stop else 2) or not (math.isfinite(start)
+                                                           and math.isfinite(stop)):
                 raise ValueError(spec)
             values = np.linspace(start, stop, count).tolist()
             if param.type is int:      # a range of an integer parameter: rounded
                 values = [round(v) for v in values]
         elif len(parts) == 1 or param.type is str:
-            values = [params.parse_assignment(f"{name}={v.strip()}")[1]
-                      for v in spec.split(",")]
+            listed = [v.strip() for v in spec.split(",")]
+            if param.type is not str and "" in listed:      # read as None: "= None" was told
+                raise ValueError(spec)
+            values = [params.parse_assignment(f"{name}={v}")[1] for v in listed]
         else:
             raise ValueError(spec)
     except ValueError as exc:
