@@ -322,7 +322,8 @@ _CORE: tuple[Param, ...] = (
        "not send. Checked against the waveform's channels.", "stream", live=True),
     _P("monitor_revolutions", 10, "", "Revolutions of the driving gear per block of condition "
        "indicators on /diagnostics and condition_indicators (0 = off, and no "
-       "condition_indicators publisher; needs the channel driving_angle_rad).", "stream", 0,
+       "condition_indicators publisher), of the model's own driving gear angle and vibration "
+       "channel whatever 'channels' publishes.", "stream", 0,
        10000, live=True),
     _P("monitor_settle_time_constants", 10.0, "", "Condition indicators (the node's and "
        "'monitor') skip the start-up transient: the first block starts at the first whole "

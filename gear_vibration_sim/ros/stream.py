@@ -29,8 +29,8 @@ Topics (node-relative unless absolute; SI units):
 - ``condition_indicators`` (``std_msgs/Float64MultiArray``): when a block of
   ``monitor_revolutions`` revolutions of the driving gear completes, its values
   (``monitoring.FIELDS``, labelled); the same on ``/diagnostics`` as the status
-  ``<node>: condition indicators``. Off when ``monitor_revolutions`` = 0 or the waveform has
-  no ``driving_angle_rad``.
+  ``<node>: condition indicators``. Off when ``monitor_revolutions`` = 0; of the model's own
+  driving gear angle and vibration channel, whatever ``channels`` publishes.
 - ``/clock`` (``rosgraph_msgs/Clock``): simulated time, every tick when ``time_scale`` ≠ 1.
 - ``/diagnostics`` (``diagnostic_msgs/DiagnosticArray``): about once a second, the status
   ``<node>: gear vibration simulation`` (with ``faults``: the configured faults,
