@@ -223,7 +223,11 @@ def test_a_run_too_short_for_the_tachometer_says_where_its_angle_is_known(tmp_pa
     assert "its first pulse to its last)" in err and "--true-angle" not in err
 
 
-def test_teeth_come_from_the_files_configuration_or_set(tmp_path):
+def test_teeth_come_from_the_files_configuration_or_set(tmp_path, capsys):
+    """The teeth of the file's configuration or of --set; teeth that the run's two shaft
+    angles contradict (its driven angle turns 23/31 per turn of the driving one, the defaults
+    19/31) are refused naming them and the ratio: the blocks were made on the wrong mesh
+    orders, unsaid (an outside review)."""
     # no noise, no fault: FM0 = peak-to-peak of cos Zφ + 0.4 cos 2Zφ over (1 + 0.4)
     channels, rows = synthetic(teeth=23, fault=0.0, noise=0.0)
     phi = np.linspace(0, 2 * math.pi / 23, 100001)
@@ -235,8 +239,14 @@ def test_teeth_come_from_the_files_configuration_or_set(tmp_path):
         out = tmp_path / "fm0.csv"
         assert main(["monitor", *argv, "--gear", "driving", "--out", str(out)]) == 0
         np.testing.assert_allclose(table(out)["fm0"], expected, rtol=1e-3)
-    assert main(["monitor", str(csv), "--gear", "driving", "--out", str(out)]) == 0
-    assert np.all(table(out)["fm0"] > 10 * expected)       # 19 teeth: no mesh harmonic found
+    capsys.readouterr()
+    for argv in ([str(csv)], [str(npz), "--set", "teeth_sun=19"]):
+        out.unlink(missing_ok=True)
+        assert main(["monitor", *argv, "--gear", "driving", "--out", str(out)]) == 2
+        assert ("parameter 'teeth_sun' = 19 is not allowed: the run's: its driven_angle_rad "
+                "turns 0.74193548 times per turn of driving_angle_rad, where teeth_sun/"
+                "teeth_planet = 19/31 gives 0.61290323" in capsys.readouterr().err)
+        assert not out.exists()
 
 
 def test_a_tachometer_channel_stands_in_for_the_angle(tmp_path):

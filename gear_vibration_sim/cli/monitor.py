@@ -221,6 +221,34 @@ def run_config(run: Run, args: argparse.Namespace) -> dict[str, Any]:
     return params.resolve(args.params, args.assignments, base=base)
 
 
+TRUE_ANGLES = ("driving_angle_rad", "driven_angle_rad")
+"""The shaft angle channels of a run (``mesh.shaft_angles``), whose turns are in the gears'
+ratio."""
+
+
+def check_teeth(run: Run, pair: GearPair) -> None:
+    """Refuse teeth (the run's configuration, --params/--set, or the defaults of a run without
+    one) that its shaft angles contradict, where it has both (:data:`TRUE_ANGLES`): the driven
+    gear turns z1/z2 times per turn of the driving gear (with 23 teeth set on 19/31 gears the
+    blocks were made on the wrong mesh orders, energy ratio 60 instead of 0.21, unsaid: an
+    outside review).
+    """
+    if not all(name in run.channels for name in TRUE_ANGLES) or len(run.data) < 2:
+        return
+    driving, driven = (np.unwrap(run.column(name)) for name in TRUE_ANGLES)
+    if not driving[-1] - driving[0] > 0:
+        return
+    ratio = (driven[-1] - driven[0]) / (driving[-1] - driving[0])
+    expected = pair.teeth_1 / pair.teeth_2
+    if abs(ratio - expected) > 1e-6 * expected:
+        name = f"teeth_{pair.names[0]}"
+        raise ParameterError(name, pair.teeth_1, f"the run's: its {TRUE_ANGLES[1]} turns "
+                             f"{ratio:.8g} times per turn of {TRUE_ANGLES[0]}, where "
+                             f"{name}/teeth_{pair.names[1]} = {pair.teeth_1}/{pair.teeth_2} "
+                             f"gives {expected:.8g} (give the run's gears with --set or "
+                             "--params)")
+
+
 def angle_source(channels: list[str], gear: str, path: Path, true_angle: bool = False) -> str:
     """The channel giving the gear's angle: ``tacho_<gear>``, else ``<gear>_angle_rad``; only
     the latter with ``true_angle``.
@@ -497,9 +525,10 @@ def indicators(path: Path, args: argparse.Namespace, profile_folder: Path,
         has_angle = f"{args.gear}_angle_rad" in channels
         if "time_s" not in channels:
             raise GearVibrationError(f"{path} has no 'time_s' channel")
-        return ["time_s", signal_channel(channels, args.channel),
-                angle_source(channels, args.gear, path, args.true_angle),
-                *(c for c in OPERATING_CHANNELS if c in channels)]
+        source = angle_source(channels, args.gear, path, args.true_angle)
+        return ["time_s", signal_channel(channels, args.channel), source,
+                *(c for c in OPERATING_CHANNELS if c in channels),
+                *(c for c in TRUE_ANGLES if c in channels and c != source)]
 
     recording = read_run(path, select, args.topic, profile_folder)
     _, channel, source = recording.channels[:3]
@@ -510,6 +539,7 @@ def indicators(path: Path, args: argparse.Namespace, profile_folder: Path,
                                  "to monitor")
     cfg = run_config(recording, args)
     pair = GearPair.from_config(cfg)
+    check_teeth(recording, pair)
     teeth = pair.teeth_1 if args.gear == "driving" else pair.teeth_2
     configs = list(itertools.accumulate((values for _, values in recording.changes),
                                         lambda c, v: {**c, **v}, initial=cfg))
