@@ -26,7 +26,7 @@ setup(
     # Ranges here; the tested versions are pinned in constraints.txt (scripts/bootstrap.sh).
     # rosbags: CDR and type hashes of recordings (recordings/ reads them without ROS);
     # dask.distributed runs datasets, pyarrow writes their Parquet files.
-    install_requires=["setuptools", "numpy>=1.24", "scipy>=1.10", "numba>=0.59", "mcap>=1.1",
+    install_requires=["setuptools", "numpy>=2.1", "scipy>=1.10", "numba>=0.59", "mcap>=1.1",
                       "zstandard", "pyyaml", "matplotlib>=3.6", "rosbags>=0.10",
                       "dask[distributed]>=2024.1", "pyarrow>=14"],
     extras_require={

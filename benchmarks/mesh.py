@@ -18,12 +18,18 @@ period: on the default sun-planet pair (19/31: 589 mesh cycles) and on the plane
   and 2 output columns (``System.tables``, ``System.output_tables``); target 50 MB on the
   default pair, none on the planet-ring pair;
 * ``peak_build_mb``: the peak of the memory numpy allocates while building and reading the
-  tables (tracemalloc), tables included.
+  tables (tracemalloc), tables included;
+* ``gil_hold_ms_internal``: the longest the planet-ring pair's live change holds the GIL at a
+  stretch (the longest a thread asking for it every millisecond waited beyond its sleep,
+  median over the runs): what a node's ticks wait while a change is prepared beside them;
+  target one tick at the default ``publish_rate_hz`` (20 ms). Its baseline, measured alike:
+  ``np.tile`` of the healthy period into a table of the pair stiffness's size, the copy the
+  build made before (``gil_hold_ms_tile_internal``).
 
 Each time is the median of ``--repeat`` runs. Usage: ``python benchmarks/mesh.py``.
 Last line: ``fault_table_ms=... cold_table_ms=... revolution_table_mb=... kernel_table_mb=...
 peak_build_mb=... fault_table_ms_internal=... revolution_table_mb_internal=...
-kernel_table_mb_internal=...``.
+kernel_table_mb_internal=... gil_hold_ms_internal=... gil_hold_ms_tile_internal=...``.
 """
 
 from __future__ import annotations
@@ -32,9 +38,12 @@ import argparse
 import dataclasses
 import os
 import statistics
+import threading
 import time
 import tracemalloc
+from collections.abc import Callable
 
+import numpy as np
 from report import print_figures  # benchmarks/report.py: the script's folder is on sys.path
 
 from gear_vibration_sim import mesh, model, params, stiffness
@@ -45,7 +54,9 @@ TARGETS = {"fault_table_ms": 200.0, "cold_table_ms": None,
            "kernel_table_mb": mesh.MEMORY_TARGET_MB,
            "peak_build_mb": None, "fault_table_ms_internal": 200.0,
            "revolution_table_mb_internal": mesh.MEMORY_TARGET_MB,
-           "kernel_table_mb_internal": None}
+           "kernel_table_mb_internal": None,
+           "gil_hold_ms_internal": 1e3 / params.defaults()["publish_rate_hz"],
+           "gil_hold_ms_tile_internal": None}
 """The issue's bounds (None: reported, no target)."""
 
 
@@ -91,6 +102,32 @@ def median_ms(build, repeat: int, before=None) -> float:
     return statistics.median(times)
 
 
+def gil_hold_ms(work: Callable[[], object]) -> float:
+    """The longest (ms) a thread sleeping 1 ms at a time overslept while ``work`` ran in this
+    one: the longest stretch ``work`` held the GIL (a sleep's own jitter, ~0.1 ms, included).
+    """
+    done = threading.Event()
+    worst = 0.0
+
+    def watch() -> None:
+        nonlocal worst
+        last = time.perf_counter()
+        while not done.is_set():
+            time.sleep(1e-3)
+            now = time.perf_counter()
+            worst = max(worst, now - last - 1e-3)
+            last = now
+
+    watcher = threading.Thread(target=watch)
+    watcher.start()
+    try:
+        work()
+    finally:
+        done.set()
+        watcher.join()
+    return worst * 1e3
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--repeat", type=int, default=11)
@@ -114,6 +151,14 @@ def main() -> None:
             build(2)
             figures["peak_build_mb"] = tracemalloc.get_traced_memory()[1] / 1e6
             tracemalloc.stop()
+        if suffix:
+            runs = range(1, repeat + 1)
+            figures["gil_hold_ms_internal"] = statistics.median(
+                gil_hold_ms(lambda i=i: build(i)) for i in runs)
+            healthy = table.healthy_pair_stiffness_n_per_m[:, None, :]
+            figures["gil_hold_ms_tile_internal"] = statistics.median(
+                gil_hold_ms(lambda h=healthy, c=table.cycles: np.tile(h, (1, c, 1)))
+                for _ in runs)
         figures["revolution_table_mb" + suffix] = table.nbytes / 1e6
         figures["kernel_table_mb" + suffix] = kernel_bytes(every_fault(0, kind)) / 1e6
         print(f"{kind}: {table.cycles} mesh cycles x {table.points_per_cycle} points, "

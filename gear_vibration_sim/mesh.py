@@ -199,6 +199,17 @@ def _healthy(pair: GearPair, points: int, fillet_foundation: bool,
     return _Healthy(position, in_contact, float(grid[0]), step, margin, (teeth[0], teeth[1]))
 
 
+def _repeated(a: np.ndarray, times: int, axis: int) -> np.ndarray:
+    """``a`` (of length 1 along ``axis``) repeated ``times`` times along it, a new array: what
+    ``np.tile`` makes, by a broadcast copy, which releases the GIL (np.tile held it for the
+    whole copy, 220 ms of the planet-ring pair's 62 MB: the node's ticks waited, an outside
+    review) and is faster.
+    """
+    shape = list(a.shape)
+    shape[axis] = times
+    return np.broadcast_to(a, shape).copy()
+
+
 def _nbytes(value: Any) -> int:
     """Bytes of the numpy arrays in ``value`` (an array, a tuple of them, a dataclass of them)."""
     if isinstance(value, np.ndarray):
@@ -305,13 +316,14 @@ class RevolutionMesh:
         """(J, C, n) pair stiffness of the table cycles ``cycles`` (default all): the healthy
         period with the rows set.
         """
+        healthy = self.healthy_pair_stiffness_n_per_m[:, None, :]
         if cycles is None:
-            k = np.tile(self.healthy_pair_stiffness_n_per_m[:, None, :], (1, self.cycles, 1))
+            k = _repeated(healthy, self.cycles, 1)
             k[self.row_slot, self.row_cycle] = self.row_pair_stiffness_n_per_m
             return k
         index = np.full(self.cycles, -1)
         index[cycles] = np.arange(len(cycles))
-        k = np.tile(self.healthy_pair_stiffness_n_per_m[:, None, :], (1, len(cycles), 1))
+        k = _repeated(healthy, len(cycles), 1)
         kept = index[self.row_cycle] >= 0
         k[self.row_slot[kept], index[self.row_cycle[kept]]] = self.row_pair_stiffness_n_per_m[kept]
         return k
@@ -344,7 +356,7 @@ class RevolutionMesh:
         return float(np.mean(self.stiffness_n_per_m))
 
     def _friction(self, row: int) -> np.ndarray:
-        out = np.tile(self.healthy_friction[row], (self.cycles, 1))
+        out = _repeated(self.healthy_friction[row][None, :], self.cycles, 0)
         out[self.friction_cycles] = self.cycle_friction[row]
         return out.ravel()
 
@@ -454,7 +466,7 @@ class RevolutionMesh:
     def _pair_deviation(self, k: np.ndarray) -> np.ndarray:
         """:attr:`pair_deviation_m` given the pair stiffness ``k`` (J, C, n)."""
         pair = self.pair
-        slots, cycles, n = k.shape
+        slots, _, n = k.shape
         s = pair.s_start_m + (np.arange(n) / n + np.arange(slots)[:, None]) * pair.base_pitch_m
         out = np.zeros(k.shape)
         wear = self._wear(s)
@@ -467,8 +479,9 @@ class RevolutionMesh:
                 (self.driving_teeth[0][c] + 1) % pair.teeth_1,
                 (self.driven_teeth[0][c] + 1) % pair.teeth_2,
                 s[-1][i] - slots * pair.base_pitch_m) - wear[0, 0]   # the wear where it enters
-        for turn in self.eccentric_approach_m:
-            out += np.tile(turn, self.samples // turn.size).reshape(cycles, n)
+        for turn in self.eccentric_approach_m:     # revolution by revolution (a view)
+            view = np.reshape(out, (slots, -1, turn.size), copy=False)
+            view += turn
         out[k <= 0] = 0.0
         return out.reshape(slots, -1)
 
@@ -584,8 +597,9 @@ def _eccentric(pair: GearPair, faults: F.Faults, cycles: int, n: int
         x, y = F.eccentric_offset_m(pair, gear, e, phase, angle)
         sign = 1.0 if gear == 2 else -1.0          # d = d2 - d1
         turns.append(F.eccentricity_deflection_m(pair, gear, e, phase, angle))
-        shift += np.tile(np.array(F.eccentric_contact_shift_m(pair, sign * x, sign * y)),
-                         (1, cycles // teeth))
+        # added revolution by revolution of the gear (in place: a view)
+        view = np.reshape(shift, (2, cycles // teeth, -1), copy=False)
+        view += np.array(F.eccentric_contact_shift_m(pair, sign * x, sign * y))[:, None, :]
     if not turns:
         return (), None
     return tuple(turns), (shift[0].reshape(cycles, n), shift[1].reshape(cycles, n))
