@@ -752,6 +752,29 @@ def test_other_gears_put_in_live_start_na4s_ensemble_afresh(tmp_path, capsys):
     assert np.count_nonzero(after) >= 3 and np.all(a["na4"][after] > a["fm4"][after])
 
 
+def test_a_growth_on_a_load_steps_sample_does_not_keep_the_ensemble_across_it(capsys):
+    """A configured load step between two samples (0.30002 s at 20 kHz) and a crack grown live
+    on the sample after it make the same sample unknown: that cut is the step's, NA4's
+    ensemble does not go on across the new load (told by exact times, the growth was kept,
+    an outside review); a growth on a sample of its own still keeps it."""
+    from gear_vibration_sim.cli.monitor import Run, cut_at_condition_steps
+
+    fs = 20000.0
+    t = np.arange(int(fs)) / fs
+    angle = np.mod(2 * math.pi * 25 * t, 2 * math.pi)
+    cfg = params.updated(params.defaults(), {"load_profile": "steps",
+                                             "load_profile_steps": "0.30002:300"})
+    for grown_s, kept in ((float(t[6001]), ()), (float(t[9000]), (float(t[9000]),))):
+        run = Run(Path("run.mcap"), ["time_s", "driving_angle_rad"],
+                  np.column_stack([t, angle]), cfg,
+                  changes=((grown_s, {"crack_depth_m": 1e-3}),))
+        cut, found = cut_at_condition_steps(
+            run, [cfg, {**cfg, "crack_depth_m": 1e-3}], angle.copy(), 0.05)
+        assert found == kept
+        assert set(np.flatnonzero(np.isnan(cut))) == {6001, round(grown_s * fs)}
+        assert ("NA4 trending on" in capsys.readouterr().err) == bool(kept)
+
+
 def test_a_mates_fault_added_live_is_noted_too(tmp_path, capsys):
     """A crack grown live on the driven gear of a recording that started healthy: the blocks
     of the driving gear keep the driven gear's content from then on, which the note says

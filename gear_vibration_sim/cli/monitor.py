@@ -412,9 +412,16 @@ def cut_at_condition_steps(run: Run, configs: Sequence[dict[str, Any]], angle: n
         elif grew := faults.changed(old, new):
             grown[change_s] = (f"a fault grows in place at {change_s:.6f} s (a live change of "
                                f"{', '.join(grew)})")
-    kept = tuple(t for t in sorted(grown) if t not in steps)
+
+    def sample(t: float) -> int:
+        """The sample a change at ``t`` makes unknown (``monitor_signal`` finds it alike)."""
+        return min(int(np.searchsorted(time_s, t)), angle.size - 1)
+
+    # a growth on a step's sample is that step's cut (the ensemble does not go on across it)
+    stepped = {sample(t) for t in steps}
+    kept = tuple(t for t in sorted(grown) if sample(t) not in stepped)
     for step_s in sorted({*steps, *grown}):
-        angle[min(int(np.searchsorted(time_s, step_s)), angle.size - 1)] = np.nan
+        angle[sample(step_s)] = np.nan
         said = [*steps.get(step_s, []), *([grown[step_s]] if step_s in grown else [])]
         print(f"gear-vibration-sim monitor: note: {' and '.join(said)}: no block spans it, "
               f"the next starts {settle_s:.4g} s after it"
