@@ -1006,3 +1006,29 @@ def test_a_run_that_does_not_exist_names_both_forms(tmp_path, capsys):
                  "--out", str(tmp_path / "out.csv")]) == 2
     assert ("no such dataset folder, nor a run: a file name ending in .mcap, .npz, .csv or "
             ".parquet" in capsys.readouterr().err)
+
+
+@pytest.mark.parametrize("edit, fields", [
+    (lambda r: r.replace(",", ",7,", 1), 6),       # a field too many: shifted values
+    (lambda r: r.rsplit(",", 1)[0], 4),             # one too few
+])
+def test_a_csv_row_of_another_field_count_is_refused_naming_it(tmp_path, capsys, edit, fields):
+    """np.loadtxt read its columns by position: a row with a field too many gave the chosen
+    channels its neighbours' values, unsaid."""
+    run = write(tmp_path / "run.csv", *synthetic(seconds=1.0))
+    lines = run.read_text().splitlines(keepends=True)
+    lines[1000] = edit(lines[1000].rstrip("\n")) + "\n"
+    run.write_text("".join(lines) + "\n")            # a blank last line is allowed
+    out = tmp_path / "x.csv"
+    assert main(["monitor", str(run), "--gear", "driving", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"is not a run as 'simulate' writes it (ArrowInvalid: CSV parse error: Row #1001: " \
+           f"Expected 5 columns, got {fields}: {lines[1000].strip()}" in err, err
+    assert not out.exists()
+    # the same rows with CRLF line ends and no newline at the end are read alike
+    ok = write(tmp_path / "ok.csv", *synthetic(seconds=1.0))
+    assert main(["monitor", str(ok), "--gear", "driving", "--out", str(out)]) == 0
+    lf = out.read_bytes()
+    ok.write_bytes(ok.read_bytes().replace(b"\n", b"\r\n").rstrip())
+    assert main(["monitor", str(ok), "--gear", "driving", "--out", str(out)]) == 0
+    assert out.read_bytes() == lf

@@ -41,7 +41,6 @@ import json
 import math
 import sys
 import tempfile
-import warnings
 import zipfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -196,10 +195,7 @@ def read_run(path: Path, select: Select, topic: str | None = None,
             with open(path, encoding="utf-8") as f:
                 channels = f.readline().strip().split(",")
             names = list(select(channels))
-            with warnings.catch_warnings():     # an empty table is said below, not warned
-                warnings.simplefilter("ignore", UserWarning)
-                data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2,
-                                  usecols=[channels.index(n) for n in names])
+            data = read_csv_columns(path, names)
             config = None
     except ParameterError:      # what select refuses says so itself
         raise
@@ -207,6 +203,25 @@ def read_run(path: Path, select: Select, topic: str | None = None,
         raise GearVibrationError(f"{path} is not a run as 'simulate' writes it "
                                  f"({type(exc).__name__}: {exc})") from None
     return Run(path, names, data, config)
+
+
+def read_csv_columns(path: Path, names: Sequence[str]) -> np.ndarray:
+    """(rows, len(names)) float columns ``names`` of a CSV run, by pyarrow's CSV reader: it
+    checks every row's field count against the header's (``np.loadtxt(usecols=...)``, used
+    before, picked the columns by position, so a row with a field too many gave them their
+    neighbours' values, unsaid: an outside review), takes "nan" and "inf" as numbers and
+    refuses an empty field; no slower (8 columns of a 60 s run at 25.6 kHz, 386 MB: 0.8–1.9 s
+    against 1.8–2.0 s; the same numbers). Its refusal (``pyarrow.ArrowInvalid``, a
+    ``ValueError``) names the row.
+    """
+    import pyarrow as pa
+    import pyarrow.csv as pa_csv
+
+    table = pa_csv.read_csv(path, read_options=pa_csv.ReadOptions(use_threads=False),
+                            convert_options=pa_csv.ConvertOptions(
+                                include_columns=list(names), null_values=[],
+                                column_types=dict.fromkeys(names, pa.float64())))
+    return np.column_stack([table[n].to_numpy() for n in names]).reshape(-1, len(names))
 
 
 def run_config(run: Run, args: argparse.Namespace) -> dict[str, Any]:
