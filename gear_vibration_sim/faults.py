@@ -130,11 +130,11 @@ class Faults:
 
         Tooth indices below the gear's number of teeth; wear depth and eccentricity at most
         :data:`MAX_DEVIATION_MODULES` modules, the eccentricities' sum short of the next pair's
-        contact (``eccentric_overlap_m``); the crack in an external tooth, not past its centre
-        line (q sin υ ≤ h_r) and, along the centre line, within the tooth's height (q cos υ ≤
-        r_a − r_f, r_a less the addendum share broken off a tooth broken too: a shallow crack
-        longer than that leaves the tooth); the breakage within :func:`max_breakage_ratio`
-        with the eccentricities (no instant without a pair in contact); the spall within the
+        contact (``eccentric_overlap_m``); the breakage within :func:`max_breakage_ratio`
+        with the eccentricities (no instant without a pair in contact); the crack in an
+        external tooth, not past its centre line (q sin υ ≤ h_r) and, along the centre line,
+        within the tooth's height (q cos υ ≤ r_a − r_f, r_a less the addendum share broken off
+        a tooth broken too: a shallow crack longer than that leaves the tooth); the spall within the
         active profile and, on a broken tooth, not wholly on the part broken off (it would be
         labelled and change nothing), its length and centre whenever one of its fields is set
         (a spall still without its width too); an accuracy grade for gears within ISO
@@ -163,6 +163,22 @@ class Faults:
                                  "contact shift brings the next tooth pair into contact "
                                  f"before the last leaves (contact ratio "
                                  f"{pair.contact_ratio:.4f}: {pair.max_pairs + 1} pairs at once)")
+        # before the crack, whose bound on a broken tooth moves with it (the crack's refusal
+        # hid the breakage's bound, an outside review)
+        if self.has_breakage:
+            eccentric = self.eccentricity_driving_m + self.eccentricity_driven_m
+            limit = max_breakage_ratio(pair, self.breakage_gear, eccentric)
+            if self.breakage_ratio > limit * (1 + 1e-12):       # round-off of the limit
+                leaves = ("leaves contact before the next pair enters" if self.breakage_gear
+                          == GEARS[0] else "enters contact after the pair ahead has left")
+                shifted = (f" (with the eccentricities' {eccentric:g} m, which shift the "
+                           "contact's ends)" if eccentric > 0 else "")
+                raise ParameterError("breakage_ratio", self.breakage_ratio,
+                                     f"breakage_ratio ≤ {inside(limit, 'high')} for the "
+                                     f"{self.breakage_gear} gear{shifted}: beyond it the broken "
+                                     f"tooth {leaves}, and the teeth meet at a tip corner off "
+                                     "the line of action, a contact the model does not "
+                                     "describe")
         if self.has_crack:
             cracked = gear_number(self.crack_gear)
             tooth = Tooth.of(pair, cracked)
@@ -190,20 +206,6 @@ class Faults:
                 raise ParameterError("crack_depth_m", self.crack_depth_m,
                                      f"crack_depth_m ≤ {inside(min(centre, along), 'high')} "
                                      f"m: {reason}")
-        if self.has_breakage:
-            eccentric = self.eccentricity_driving_m + self.eccentricity_driven_m
-            limit = max_breakage_ratio(pair, self.breakage_gear, eccentric)
-            if self.breakage_ratio > limit * (1 + 1e-12):       # round-off of the limit
-                leaves = ("leaves contact before the next pair enters" if self.breakage_gear
-                          == GEARS[0] else "enters contact after the pair ahead has left")
-                shifted = (f" (with the eccentricities' {eccentric:g} m, which shift the "
-                           "contact's ends)" if eccentric > 0 else "")
-                raise ParameterError("breakage_ratio", self.breakage_ratio,
-                                     f"breakage_ratio ≤ {inside(limit, 'high')} for the "
-                                     f"{self.breakage_gear} gear{shifted}: beyond it the broken "
-                                     f"tooth {leaves}, and the teeth meet at a tip corner off "
-                                     "the line of action, a contact the model does not "
-                                     "describe")
         if self.spall_length_m > 0 or self.spall_width_ratio > 0 or self.spall_center_m != 0:
             # set while the spall is not yet whole (a length without a width): a place that no
             # spall can have is refused at once, not when the last of its sizes comes (a

@@ -227,7 +227,8 @@ def test_teeth_come_from_the_files_configuration_or_set(tmp_path, capsys):
     """The teeth of the file's configuration or of --set; teeth that the run's two shaft
     angles contradict (its driven angle turns 23/31 per turn of the driving one, the defaults
     19/31) are refused naming them and the ratio: the blocks were made on the wrong mesh
-    orders, unsaid (an outside review)."""
+    orders, unsaid (an outside review); with the run's mesh phase, each gear's teeth by its
+    mesh cycles per turn, naming the wrong one (a ratio alone missed 38/62)."""
     # no noise, no fault: FM0 = peak-to-peak of cos Zφ + 0.4 cos 2Zφ over (1 + 0.4)
     channels, rows = synthetic(teeth=23, fault=0.0, noise=0.0)
     phi = np.linspace(0, 2 * math.pi / 23, 100001)
@@ -243,10 +244,23 @@ def test_teeth_come_from_the_files_configuration_or_set(tmp_path, capsys):
     for argv in ([str(csv)], [str(npz), "--set", "teeth_sun=19"]):
         out.unlink(missing_ok=True)
         assert main(["monitor", *argv, "--gear", "driving", "--out", str(out)]) == 2
-        assert ("parameter 'teeth_sun' = 19 is not allowed: the run's: its driven_angle_rad "
-                "turns 0.74193548 times per turn of driving_angle_rad, where teeth_sun/"
-                "teeth_planet = 19/31 gives 0.61290323" in capsys.readouterr().err)
+        assert ("parameter 'teeth_sun/teeth_planet' = '19/31' is not allowed: the run's: its "
+                "driven_angle_rad turns 0.74193548 times per turn of driving_angle_rad, where "
+                "the teeth give 0.61290323" in capsys.readouterr().err)
         assert not out.exists()
+    # with the mesh phase, each gear's teeth: twice both (the ratio kept) or the driven alone
+    channels, rows = synthetic()
+    theta1 = np.unwrap(rows[:, channels.index("driving_angle_rad")])
+    phased = write(tmp_path / "phased.csv", [*channels, "mesh_phase"],
+                   np.column_stack([rows, np.mod(theta1 * Z1 / (2 * math.pi), 1.0)]))
+    for teeth, name, z, cycles, angle in ((("38", "62"), "teeth_sun", 38, 19, "driving"),
+                                          (("19", "37"), "teeth_planet", 37, 31, "driven")):
+        assert main(["monitor", str(phased), "--gear", "driving", "--out", str(out),
+                     "--set", f"teeth_sun={teeth[0]}", "--set", f"teeth_planet={teeth[1]}"]) == 2
+        assert (f"parameter '{name}' = {z} is not allowed: the run's: its mesh_phase counts "
+                f"{cycles} mesh cycles per turn of {angle}_angle_rad" in capsys.readouterr().err)
+        assert not out.exists()
+    assert main(["monitor", str(phased), "--gear", "driving", "--out", str(out)]) == 0
 
 
 def test_a_tachometer_channel_stands_in_for_the_angle(tmp_path):

@@ -240,28 +240,55 @@ TRUE_ANGLES = ("driving_angle_rad", "driven_angle_rad")
 """The shaft angle channels of a run (``mesh.shaft_angles``), whose turns are in the gears'
 ratio."""
 
+MESH_PHASE = "mesh_phase"
+"""The run's mesh phase channel, frac(phi_c) (mesh cycles; ``integrate.STATE_CHANNELS``): z
+cycles per turn of a gear of z teeth."""
+
+
+def _turns(run: Run, name: str) -> float | None:
+    """Whole turns (or, for :data:`MESH_PHASE`, mesh cycles) a wrapped channel counts over the
+    run, each sample's step taken forward, mod one turn; None where a step reaches half a turn
+    (it could be one turn more: not known).
+    """
+    period = 1.0 if name == MESH_PHASE else 2 * math.pi
+    steps = np.mod(np.diff(run.column(name)), period)
+    return None if np.any(steps >= period / 2) else float(np.sum(steps) / period)
+
 
 def check_teeth(run: Run, pair: GearPair) -> None:
     """Refuse teeth (the run's configuration, --params/--set, or the defaults of a run without
-    one) that its shaft angles contradict, where it has both (:data:`TRUE_ANGLES`): the driven
-    gear turns z1/z2 times per turn of the driving gear (with 23 teeth set on 19/31 gears the
-    blocks were made on the wrong mesh orders, energy ratio 60 instead of 0.21, unsaid: an
-    outside review).
+    one) that the run's shaft angles (:data:`TRUE_ANGLES`) contradict: each gear's, by the
+    mesh cycles per turn of it (where the run has :data:`MESH_PHASE`), else their ratio, by
+    the driven gear's turns per turn of the driving gear, z1/z2 (with 23 teeth set on 19/31
+    gears the blocks were made on the wrong mesh orders, energy ratio 60 instead of 0.21,
+    unsaid; a ratio alone misses 38/62 and cannot say which gear is wrong: an outside
+    review).
     """
-    if not all(name in run.channels for name in TRUE_ANGLES) or len(run.data) < 2:
+    if len(run.data) < 2:
         return
-    driving, driven = (np.unwrap(run.column(name)) for name in TRUE_ANGLES)
-    if not driving[-1] - driving[0] > 0:
+    turns = {name: _turns(run, name) for name in (*TRUE_ANGLES, MESH_PHASE)
+             if name in run.channels}
+    cycles = turns.pop(MESH_PHASE, None)
+    names = [f"teeth_{gear}" for gear in pair.names]
+    hint = "(give the run's gears with --set or --params)"
+    if cycles:
+        for name, z, angle in zip(names, (pair.teeth_1, pair.teeth_2), TRUE_ANGLES,
+                                  strict=True):
+            gear_turns = turns.get(angle)
+            if gear_turns and abs(cycles / gear_turns - z) > 1e-6 * z:
+                raise ParameterError(name, z, f"the run's: its {MESH_PHASE} counts "
+                                     f"{cycles / gear_turns:.8g} mesh cycles per turn of "
+                                     f"{angle} {hint}")
         return
-    ratio = (driven[-1] - driven[0]) / (driving[-1] - driving[0])
-    expected = pair.teeth_1 / pair.teeth_2
+    driving, driven = (turns.get(name) for name in TRUE_ANGLES)
+    if not (driving and driven is not None):
+        return
+    ratio, expected = driven / driving, pair.teeth_1 / pair.teeth_2
     if abs(ratio - expected) > 1e-6 * expected:
-        name = f"teeth_{pair.names[0]}"
-        raise ParameterError(name, pair.teeth_1, f"the run's: its {TRUE_ANGLES[1]} turns "
-                             f"{ratio:.8g} times per turn of {TRUE_ANGLES[0]}, where "
-                             f"{name}/teeth_{pair.names[1]} = {pair.teeth_1}/{pair.teeth_2} "
-                             f"gives {expected:.8g} (give the run's gears with --set or "
-                             "--params)")
+        raise ParameterError("/".join(names), f"{pair.teeth_1}/{pair.teeth_2}",
+                             f"the run's: its {TRUE_ANGLES[1]} turns {ratio:.8g} times per "
+                             f"turn of {TRUE_ANGLES[0]}, where the teeth give {expected:.8g} "
+                             f"{hint}")
 
 
 def angle_source(channels: list[str], gear: str, path: Path, true_angle: bool = False) -> str:
@@ -550,7 +577,7 @@ def indicators(path: Path, args: argparse.Namespace, profile_folder: Path,
         source = angle_source(channels, args.gear, path, args.true_angle)
         return ["time_s", signal_channel(channels, args.channel), source,
                 *(c for c in OPERATING_CHANNELS if c in channels),
-                *(c for c in TRUE_ANGLES if c in channels and c != source)]
+                *(c for c in (*TRUE_ANGLES, MESH_PHASE) if c in channels and c != source)]
 
     recording = read_run(path, select, args.topic, profile_folder)
     _, channel, source = recording.channels[:3]
