@@ -1039,10 +1039,16 @@ def test_a_csv_row_of_another_field_count_is_refused_naming_it(tmp_path, capsys,
     assert f"is not a run as 'simulate' writes it (ArrowInvalid: CSV parse error: Row #1001: " \
            f"Expected 5 columns, got {fields}: {lines[1000].strip()}" in err, err
     assert not out.exists()
-    # the same rows with CRLF line ends and no newline at the end are read alike
+    # the same rows with CRLF line ends, no newline at the end and blanks after the header's
+    # last name (read as np.loadtxt read them, an outside review) are read alike
     ok = write(tmp_path / "ok.csv", *synthetic(seconds=1.0))
     assert main(["monitor", str(ok), "--gear", "driving", "--out", str(out)]) == 0
     lf = out.read_bytes()
-    ok.write_bytes(ok.read_bytes().replace(b"\n", b"\r\n").rstrip())
+    text = ok.read_bytes()
+    header, rows = text.split(b"\n", 1)
+    ok.write_bytes((header + b" \t\n" + rows).replace(b"\n", b"\r\n").rstrip())
     assert main(["monitor", str(ok), "--gear", "driving", "--out", str(out)]) == 0
     assert out.read_bytes() == lf
+    ok.write_bytes(header)                 # the header alone, without its newline
+    assert main(["monitor", str(ok), "--gear", "driving", "--out", str(out)]) == 2
+    assert "ok.csv holds 0 samples: too short to monitor" in capsys.readouterr().err
