@@ -257,10 +257,35 @@ def test_teeth_come_from_the_files_configuration_or_set(tmp_path, capsys):
                                           (("19", "37"), "teeth_planet", 37, 31, "driven")):
         assert main(["monitor", str(phased), "--gear", "driving", "--out", str(out),
                      "--set", f"teeth_sun={teeth[0]}", "--set", f"teeth_planet={teeth[1]}"]) == 2
-        assert (f"parameter '{name}' = {z} is not allowed: the run's: its mesh_phase counts "
-                f"{cycles} mesh cycles per turn of {angle}_angle_rad" in capsys.readouterr().err)
+        err = capsys.readouterr().err
+        assert (f"parameter '{name}' = {z} is not allowed: the run's: its mesh_phase departs "
+                f"from {z} mesh cycles per turn of {angle}_angle_rad by " in err), err
+        assert f"(it counts {cycles}) (give the run's gears with --set or --params)" in err
         assert not out.exists()
     assert main(["monitor", str(phased), "--gear", "driving", "--out", str(out)]) == 0
+
+
+def test_the_mesh_phase_checks_the_teeth_of_a_mesh_faster_than_the_sample_rate():
+    """A 19/31 run sampled at 400 Hz, its mesh at 475 Hz (1.19 cycles a sample): its teeth
+    pass (counted step by step, mod one cycle, the mesh phase made 3 cycles a turn and
+    refused them, an outside review); 20 teeth are refused, without a count, which these
+    samples cannot tell (19 + 16 k teeth fit them all at 25 rev/s)."""
+    from gear_vibration_sim.cli.monitor import Run, check_teeth
+    from gear_vibration_sim.errors import ParameterError
+    from gear_vibration_sim.geometry import GearPair
+
+    t = np.arange(800) / 400.0
+    phi = 25.0 * Z1 * t                       # mesh cycles
+    rows = np.column_stack([t, np.mod(2 * math.pi * phi / Z1, 2 * math.pi),
+                            np.mod(2 * math.pi * phi / Z2, 2 * math.pi), np.mod(phi, 1.0)])
+    run = Run(Path("run.npz"), ["time_s", "driving_angle_rad", "driven_angle_rad",
+                                "mesh_phase"], rows, None)
+    check_teeth(run, GearPair.from_config(params.defaults()))
+    with pytest.raises(ParameterError, match=r"departs from 20 mesh cycles per turn of "
+                                             r"driving_angle_rad by .* s \(give") as info:
+        check_teeth(run, GearPair.from_config(params.updated(params.defaults(),
+                                                             {"teeth_sun": 20})))
+    assert info.value.name == "teeth_sun"
 
 
 def test_a_tachometer_channel_stands_in_for_the_angle(tmp_path):

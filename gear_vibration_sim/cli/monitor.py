@@ -250,46 +250,71 @@ MESH_PHASE = "mesh_phase"
 """The run's mesh phase channel, frac(phi_c) (mesh cycles; ``integrate.STATE_CHANNELS``): z
 cycles per turn of a gear of z teeth."""
 
+MESH_PHASE_TOLERANCE = 1e-3
+"""Mesh cycles :data:`MESH_PHASE` may depart from z turns of a gear of z teeth (round-off of
+the turns summed over a long run: ~1e-6)."""
 
-def _turns(run: Run, name: str) -> float | None:
-    """Whole turns (or, for :data:`MESH_PHASE`, mesh cycles) a wrapped channel counts over the
-    run, each sample's step taken forward, mod one turn; None where a step reaches half a turn
-    (it could be one turn more: not known).
+
+def _turns(run: Run, angle: str) -> np.ndarray | None:
+    """Turns (from 0) of a wrapped shaft angle channel at each sample, each sample's step taken
+    forward mod a turn; None where a step reaches half a turn (a turn more would not show).
     """
-    period = 1.0 if name == MESH_PHASE else 2 * math.pi
-    steps = np.mod(np.diff(run.column(name)), period)
-    return None if np.any(steps >= period / 2) else float(np.sum(steps) / period)
+    steps = np.mod(np.diff(run.column(angle)), 2 * math.pi)
+    if np.any(steps >= math.pi):
+        return None
+    return np.concatenate(([0.0], np.cumsum(steps))) / (2 * math.pi)
+
+
+def _mesh_departure(phase: np.ndarray, turns: np.ndarray, z: int) -> np.ndarray:
+    """How far (mesh cycles, in [-1/2, 1/2)) the mesh phase departs at each sample from z mesh
+    cycles per turn of a gear since the first sample: 0 for its teeth, whatever the cycles a
+    sample (more than one where the mesh frequency exceeds the sample rate).
+    """
+    return np.mod(phase - phase[0] - z * turns + 0.5, 1.0) - 0.5
 
 
 def check_teeth(run: Run, pair: GearPair) -> None:
     """Refuse teeth (the run's configuration, --params/--set, or the defaults of a run without
     one) that the run's shaft angles (:data:`TRUE_ANGLES`) contradict: each gear's, by the
-    mesh cycles per turn of it (where the run has :data:`MESH_PHASE`), else their ratio, by
-    the driven gear's turns per turn of the driving gear, z1/z2 (with 23 teeth set on 19/31
-    gears the blocks were made on the wrong mesh orders, energy ratio 60 instead of 0.21,
-    unsaid; a ratio alone misses 38/62 and cannot say which gear is wrong: an outside
-    review).
+    mesh phase at every sample against z cycles per turn of it (where the run has
+    :data:`MESH_PHASE`; the teeth it counts are told where one number in the field's range
+    fits), else their ratio, by the driven gear's turns per turn of the driving gear, z1/z2
+    (with 23 teeth set on 19/31 gears the blocks were made on the wrong mesh orders, energy
+    ratio 60 instead of 0.21, unsaid; a ratio alone misses 38/62 and cannot say which gear is
+    wrong; the mesh cycles counted step by step miscount a mesh faster than the sample rate:
+    an outside review).
     """
     if len(run.data) < 2:
         return
-    turns = {name: _turns(run, name) for name in (*TRUE_ANGLES, MESH_PHASE)
-             if name in run.channels}
-    cycles = turns.pop(MESH_PHASE, None)
+    turns = {name: _turns(run, name) for name in TRUE_ANGLES if name in run.channels}
     names = [f"teeth_{gear}" for gear in pair.names]
     hint = "(give the run's gears with --set or --params)"
-    if cycles:
+    if MESH_PHASE in run.channels:
+        phase = run.column(MESH_PHASE)
         for name, z, angle in zip(names, (pair.teeth_1, pair.teeth_2), TRUE_ANGLES,
                                   strict=True):
             gear_turns = turns.get(angle)
-            if gear_turns and abs(cycles / gear_turns - z) > 1e-6 * z:
-                raise ParameterError(name, z, f"the run's: its {MESH_PHASE} counts "
-                                     f"{cycles / gear_turns:.8g} mesh cycles per turn of "
-                                     f"{angle} {hint}")
+            if gear_turns is None:
+                continue
+            off = _mesh_departure(phase, gear_turns, z)
+            k = int(np.argmax(np.abs(off)))
+            if abs(off[k]) <= MESH_PHASE_TOLERANCE:
+                continue
+            spec = params.SCHEMA[name]
+            assert spec.low is not None and spec.high is not None     # the teeth's range
+            every = slice(None, None, max(1, len(phase) // 100_000))   # the error path only
+            fits = [n for n in range(int(spec.low), int(spec.high) + 1)
+                    if np.max(np.abs(_mesh_departure(phase[every], gear_turns[every], n)))
+                    <= MESH_PHASE_TOLERANCE]
+            counts = f" (it counts {fits[0]})" if len(fits) == 1 else ""
+            raise ParameterError(name, z, f"the run's: its {MESH_PHASE} departs from {z} mesh "
+                                 f"cycles per turn of {angle} by {off[k]:+.3g} cycles at "
+                                 f"{run.column('time_s')[k]:.6f} s{counts} {hint}")
         return
     driving, driven = (turns.get(name) for name in TRUE_ANGLES)
-    if not (driving and driven is not None):
+    if driving is None or driven is None or not driving[-1] > 0:
         return
-    ratio, expected = driven / driving, pair.teeth_1 / pair.teeth_2
+    ratio, expected = driven[-1] / driving[-1], pair.teeth_1 / pair.teeth_2
     if abs(ratio - expected) > 1e-6 * expected:
         raise ParameterError("/".join(names), f"{pair.teeth_1}/{pair.teeth_2}",
                              f"the run's: its {TRUE_ANGLES[1]} turns {ratio:.8g} times per "
