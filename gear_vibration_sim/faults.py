@@ -246,9 +246,10 @@ def gear_limit(name: str, cfg: Mapping[str, Any]) -> str | None:
     """What the gears of ``cfg`` allow the fault field ``name``, where it is less than its
     schema range (a tooth index below the gear's teeth, a crack within the tooth, 0.1 module of
     wear): :meth:`Faults.checked`'s refusal of the schema's largest value, with the fault made
-    to act (a spall given a width); None where the gears set no tighter bound or ``cfg`` holds
-    no valid gears. So that a value refused by the schema's range is told the gears' bound at
-    once (``params.updated``), not after a second try within the range (an outside review).
+    to act (a spall given a width) and the other faults that it refuses first left out; None
+    where the gears set no tighter bound or ``cfg`` holds no valid gears. So that a value
+    refused by the schema's range is told the gears' bound at once (``params.updated``), not
+    after a second try within the range (an outside review).
     """
     spec = SCHEMA.get(name)
     if spec is None or spec.group != "faults" or spec.high is None:
@@ -263,11 +264,23 @@ def gear_limit(name: str, cfg: Mapping[str, Any]) -> str | None:
     probe = {**{p.name: cfg.get(p.name, p.default) for p in FIELDS}, name: high}
     if name == "spall_length_m" and not probe["spall_width_ratio"] > 0:
         probe["spall_width_ratio"] = 0.5
+    defaults = {p.name: p.default for p in FIELDS}
     try:
         pair = GearPair.from_config(cfg)
-        Faults.from_config(probe).checked(pair)
-    except ParameterError as exc:
-        return exc.allowed if exc.name == name else None
+        # another fault refused first is left out (its default), so that its refusal does
+        # not hide this one's bound (a crack's hid the breakage's, then the reverse, an
+        # outside review); one more field each time, so this ends
+        for _ in range(len(defaults)):
+            try:
+                Faults.from_config(probe).checked(pair)
+            except ParameterError as exc:
+                if exc.name == name:
+                    return exc.allowed
+                if exc.name not in defaults or probe[exc.name] == defaults[exc.name]:
+                    return None
+                probe[exc.name] = defaults[exc.name]
+            else:
+                return None
     except (KeyError, GearVibrationError):
         return None
     return None

@@ -584,9 +584,12 @@ def test_checked_refuses_faults_the_pair_cannot_have(pair, changes, field):
     ({"breakage_ratio": 2.0, "breakage_gear": "driven"}, "breakage_ratio ≤ 0.756937 for the "
      "driven gear: beyond it the broken tooth enters contact after the pair ahead has left"),
     # a crack on the tooth too, whose own bound moves with the breakage (the crack's refusal
-    # of the probe hid the breakage's bound, an outside review)
+    # of the probe hid the breakage's bound, an outside review) ...
     ({"breakage_ratio": 1.5, "crack_depth_m": 4.5e-3, "crack_angle_deg": 0.0},
      "; for these gears: breakage_ratio ≤ 0.817284 for the driving"),
+    # ... and the other way round, any teeth: another fault refused first is left out
+    ({"crack_depth_m": 0.2, "breakage_ratio": 0.9, "breakage_tooth": 3},
+     "; for these gears: crack_depth_m ≤ 0.00393583 m"),
     ({"spall_width_ratio": 2.0}, None),      # an exclusive bound: its refusal told once
     ({"speed_rpm": -5.0}, None)])
 def test_a_value_out_of_the_schemas_range_is_told_the_gears_bound(changes, said):
