@@ -134,11 +134,11 @@ class Faults:
         with the eccentricities (no instant without a pair in contact); the crack in an
         external tooth, not past its centre line (q sin υ ≤ h_r) and, along the centre line,
         within the tooth's height (q cos υ ≤ r_a − r_f, r_a less the addendum share broken off
-        a tooth broken too: a shallow crack longer than that leaves the tooth); the spall within the
-        active profile and, on a broken tooth, not wholly on the part broken off (it would be
-        labelled and change nothing), its length and centre whenever one of its fields is set
-        (a spall still without its width too); an accuracy grade for gears within ISO
-        1328-1's scope (``accuracy.FlankTolerances.of``).
+        a tooth broken too: a shallow crack longer than that leaves the tooth); the spall
+        within the active profile and, on a broken tooth, not wholly on the part broken off (it
+        would be labelled and change nothing), its length and centre whenever one of its
+        fields is set (a spall still without its width too); an accuracy grade for gears
+        within ISO 1328-1's scope (``accuracy.FlankTolerances.of``).
         """
         for prefix in ("crack", "spall", "breakage"):
             gear, tooth = getattr(self, f"{prefix}_gear"), getattr(self, f"{prefix}_tooth")

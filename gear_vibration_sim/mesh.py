@@ -201,9 +201,9 @@ def _healthy(pair: GearPair, points: int, fillet_foundation: bool,
 
 def _repeated(a: np.ndarray, times: int, axis: int) -> np.ndarray:
     """``a`` (of length 1 along ``axis``) repeated ``times`` times along it, a new array: what
-    ``np.tile`` makes, by a broadcast copy, which releases the GIL (np.tile held it for the
-    whole copy, 220 ms of the planet-ring pair's 62 MB: the node's ticks waited, an outside
-    review) and is faster.
+    ``np.tile`` makes, by a broadcast copy, which releases the GIL. np.tile holds it for the
+    whole copy: 3 ms for the planet-ring pair's table on a fast host, ~220 ms on a slow one,
+    while the node's ticks waited (an outside review; ``benchmarks/mesh.py``).
     """
     shape = list(a.shape)
     shape[axis] = times

@@ -256,13 +256,13 @@ the turns summed over a long run: ~1e-6)."""
 
 
 def _turns(run: Run, angle: str) -> np.ndarray | None:
-    """Turns (from 0) of a wrapped shaft angle channel at each sample, each sample's step taken
-    forward mod a turn; None where a step reaches half a turn (a turn more would not show).
+    """Turns (from 0) of a wrapped shaft angle channel at each sample (``np.unwrap``); None
+    where it turns back, or a step reaches half a turn (a turn more would not show).
     """
-    steps = np.mod(np.diff(run.column(angle)), 2 * math.pi)
-    if np.any(steps >= math.pi):
+    unwrapped = np.unwrap(run.column(angle))
+    if np.any(np.diff(unwrapped) < 0):
         return None
-    return np.concatenate(([0.0], np.cumsum(steps))) / (2 * math.pi)
+    return (unwrapped - unwrapped[0]) / (2 * math.pi)
 
 
 def _mesh_departure(phase: np.ndarray, turns: np.ndarray, z: int) -> np.ndarray:
