@@ -130,6 +130,11 @@ def test_diagnostics_about_every_simulated_second():
     published = [int({kv.key: kv.value for kv in d.status[0].values}["samples_published"])
                  for d in diags]
     assert published == sorted(published) and published[-1] <= stream.samples_emitted
+    # stamped at the time simulated so far: the next sample's, one interval after the newest
+    ends = {round(rows[-1, 0] * FS) for rows in _waveform(out)}
+    for d, n in zip(diags, published):
+        assert messages.from_time(d.header.stamp) == stream.start_time_ns + round(n / FS * 1e9)
+        assert n - 1 in ends   # the newest sample published before it: the end of a tick
 
 
 def test_an_offline_recording_is_the_same_bytes_every_time(tmp_path):

@@ -36,6 +36,12 @@ Topics (node-relative unless absolute; SI units):
   ``<node>: gear vibration simulation`` (with ``faults``: the configured faults,
   :func:`gear_vibration_sim.faults.describe`, the run's ground truth).
 
+Every message is stamped in simulated time (``start_time_ns`` + t): the sample topics and
+``/clock`` at the tick's newest sample, the spectrum at the newest sample it holds, the
+indicators at the newest sample of the tick that completed their block, and the simulation's
+``/diagnostics`` status at the time simulated so far (``simulated_time_s``: the next sample's
+time, one sample interval after the newest published).
+
 The ``channels`` parameter (empty = all) selects the waveform's columns
 (:func:`gear_vibration_sim.integrate.selected_channels`), the ``vibration`` view's (no view
 without its vibration channel) and the newest-sample topics (only those whose channels are all
