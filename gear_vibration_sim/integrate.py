@@ -108,8 +108,8 @@ phase); mesh phase in cycles in [0, 1); the shaft angles (rad, [0, 2π), each in
 sense of rotation, 0 where tooth 0 of both gears enters contact: ``mesh.shaft_angles``;
 docs/faults.md). The torsional model reports y1 = y2 = 0. Then the sensor chain's
 :data:`sensor.SENSOR_CHANNELS` (``housing_acceleration_m_s2``, ``tacho_driving``,
-``tacho_driven``; docs/sensor.md), fed by the bearing reaction forces at every RK4 step; last
-the :data:`OPERATING_CHANNELS` (``speed_rpm``, ``load_torque_nm``; docs/profiles.md)."""
+``tacho_driven``; docs/sensor.md), fed by the bearing reaction forces' mean over every RK4
+step; last the :data:`OPERATING_CHANNELS` (``speed_rpm``, ``load_torque_nm``; docs/profiles.md)."""
 
 VIBRATION_CHANNELS = ("housing_acceleration_m_s2", "y1_acceleration_m_s2")
 """Vibration channels in order of preference for condition monitoring (``monitor``'s default
@@ -164,8 +164,8 @@ def advance_kernel(x, p, tables, breaks, ib, output_tables, scale, h,
     excitation frequency Ω = ``omega[k]`` and the mean force F̄_m = ``mean_force[k]`` (the
     operating profiles' means over the sample, held over its steps: the phase advances by
     exactly Ω_k h / 2π per step). ``scale`` = [b_c (m), ω_n (rad/s), k_m b_c (N)].
-    ``forces`` (2, n·steps) receives the bearing reaction forces on the housing (N) before each
-    step (written by ``rk4.step``): F_i = k_bi f_b(y_i) + c_bi ẏ_i
+    ``forces`` (2, n·steps) receives the bearing reaction forces on the housing (N), each
+    step's mean (written by ``rk4.step``): F_i = k_bi f_b(y_i) + c_bi ẏ_i
     = k_m b_c (k_ii f_b(ȳ_i) + 2ξ_ii ȳ_i′) m_i/m_c (zero for the torsional model).
     Returns (status, rows written, steps without contact |p| ≤ b,
     break index); stops at the first bad state and then leaves ``x`` unchanged.
@@ -611,7 +611,7 @@ class Stepper:
     (``Profile.sample_means``), so the mesh phase and the shaft angles are exact at every
     sample; the stiffness and friction tables stay those of the nominal ``speed_rpm`` and
     ``load_torque_nm``. ``sensor`` (default True) feeds the sensor chain (``sensor.SensorChain``)
-    with the bearing forces of every RK4 step; without it (runs that need only the state, at
+    with the bearing forces' mean over every RK4 step; without it (runs that need only the state, at
     rates below the housing modes) its channels are NaN.
     """
 

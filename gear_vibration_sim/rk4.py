@@ -332,11 +332,15 @@ def step(x, terms, ib, n_steps, h, p, tables, breaks, tangents, forces=None):
     4th order.
     Returns the new state, its phase terms, the new ``ib`` and how many of the steps began with
     the teeth apart (|p| ≤ b). ``forces``: None, or (out (2, m), first, f1, f2): column
-    ``first`` + i of out receives the bearing reaction forces on the housing at the start of
-    step i, F_j = f_j (k_jj f_b(y_j) + 2ξ_jj y_j′) (N with f_j = k_m b_c m_j/m_c; see
-    ``integrate.advance_kernel``; compiled apart like ``tangents``). The loop over steps is
-    here, in one compiled function with the
-    RK4 stages, so that the drivers' calls cost nothing per step.
+    ``first`` + i of out receives the mean over step i of the bearing reaction forces on the
+    housing, F_j = f_j (k_jj f_b(y_j) + 2ξ_jj y_j′) (N with f_j = k_m b_c m_j/m_c; see
+    ``integrate.advance_kernel``; compiled apart like ``tangents``): the damping term's mean
+    is 2ξ_jj Δy_j / h exactly, the stiffness term's the RK4 quadrature of f_b(y_j) over each
+    sub-step's stages, of the same 4th order as the state (an integral of the force rather
+    than its value at the step's start, so that the sensor chain's rate does not fold the
+    force's content near multiples of it into the band: docs/sensor.md, "Forces"). The loop
+    over steps is here, in one compiled function with the RK4 stages, so that the drivers'
+    calls cost nothing per step.
     """
     nb = breaks.shape[0]
     period = p[I_HUNTING]
@@ -347,12 +351,8 @@ def step(x, terms, ib, n_steps, h, p, tables, breaks, tangents, forces=None):
     for i in range(n_steps):
         if abs(x[P]) <= backlash:
             apart += 1
-        if forces is not None:
-            out, first, f1, f2 = forces
-            out[0, first + i] = f1 * (p[I_K11] * dead_zone(x[Y1], clearance)
-                                      + 2.0 * p[I_XI11] * x[Y1_VELOCITY])
-            out[1, first + i] = f2 * (p[I_K22] * dead_zone(x[Y2], clearance)
-                                      + 2.0 * p[I_XI22] * x[Y2_VELOCITY])
+        y1_start, y2_start = x[Y1], x[Y2]
+        spring1 = spring2 = 0.0    # ∫ f_b(y_j) dτ over the step, by the sub-steps' stages
         left = h
         last = False
         after_split = False
@@ -401,11 +401,25 @@ def step(x, terms, ib, n_steps, h, p, tables, breaks, tangents, forces=None):
                 if tangents is not None:
                     tangent_rk4(tangents, h1, p, tables, x, new, stages, terms, mt, et,
                                 after_split or split)
+                if forces is not None:
+                    sa, sb, sc, sd = stages
+                    spring1 += h1 / 6.0 * (
+                        dead_zone(sa[0], clearance) + 2.0 * (dead_zone(sb[0], clearance)
+                                                             + dead_zone(sc[0], clearance))
+                        + dead_zone(sd[0], clearance))
+                    spring2 += h1 / 6.0 * (
+                        dead_zone(sa[1], clearance) + 2.0 * (dead_zone(sb[1], clearance)
+                                                             + dead_zone(sc[1], clearance))
+                        + dead_zone(sd[1], clearance))
                 after_split = split
                 x, terms = new, et
                 left -= h1
             else:
                 ib = next_ib
+        if forces is not None:
+            out, first, f1, f2 = forces
+            out[0, first + i] = f1 * (p[I_K11] * spring1 + 2.0 * p[I_XI11] * (x[Y1] - y1_start)) / h
+            out[1, first + i] = f2 * (p[I_K22] * spring2 + 2.0 * p[I_XI22] * (x[Y2] - y2_start)) / h
     return x, terms, ib, apart
 
 

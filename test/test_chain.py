@@ -40,19 +40,25 @@ def test_constant_profiles_step_as_the_nominal_parameter_vector():
 
 def test_housing_channel_is_the_chain_fed_by_forces_from_the_y_channels():
     """Second method: a stepper at the internal rate (one step per sample, the same RK4 step)
-    gives y_i and ẏ_i at every step; F_i = k_b f_b(y_i) + c_b ẏ_i from the SI parameters
-    (c_b = 2 ζ_b √(k_b m_i)) through a fresh SensorChain gives the housing channel."""
+    gives y_i and ẏ_i at every step's ends; the mean of F = k_b f_b(y) + c_b ẏ over each step
+    (c_b = 2 ζ_b √(k_b m_i) from the SI parameters), by the trapezoid with its end correction
+    (Euler–Maclaurin: exact for a cubic) for k_b y and exactly, c_b Δy / Δt, for the damping,
+    through a fresh SensorChain gives the housing channel (the stepper's quadrature: RK4's own
+    stages, docs/sensor.md)."""
     n = 3000
     rows = Stepper(CFG).advance(n)
     fine_cfg = params.updated(CFG, {"sample_rate_hz": FS * STEPS,
                                     "internal_steps_per_sample": 1})
-    fine = Stepper(fine_cfg).advance(n * STEPS)
+    fine = Stepper(fine_cfg).advance(n * STEPS + 1)
     pair = geometry.GearPair.from_config(CFG)
     kb, zb = CFG["bearing_stiffness_n_per_m"], CFG["bearing_damping_ratio"]
+    dt = 1.0 / (FS * STEPS)
     forces = np.empty((2, n * STEPS))
     for row, (y, v, m) in enumerate((("y1_m", "y1_velocity_m_s", pair.mass_1_kg),
                                      ("y2_m", "y2_velocity_m_s", pair.mass_2_kg))):
-        forces[row] = kb * _column(fine, y) + 2 * zb * math.sqrt(kb * m) * _column(fine, v)
+        y, v = _column(fine, y), _column(fine, v)
+        mean_y = 0.5 * (y[:-1] + y[1:]) + dt / 12.0 * (v[:-1] - v[1:])
+        forces[row] = kb * mean_y + 2 * zb * math.sqrt(kb * m) * np.diff(y) / dt
     assert np.max(np.abs(forces)) > 100.0                          # a real load, kN scale
     chain = SensorChain.from_config(CFG)
     angles = np.stack([_column(rows, "driving_angle_rad"), _column(rows, "driven_angle_rad")])
@@ -60,11 +66,34 @@ def test_housing_channel_is_the_chain_fed_by_forces_from_the_y_channels():
     got = _column(rows, "housing_acceleration_m_s2")
     scale = np.max(np.abs(expected["housing_acceleration_m_s2"]))
     assert scale > 1.0                                             # m/s², the housing moves
+    # the two quadratures agree to 2.5e-4 of the scale (they part where a stiffness jump lies
+    # within a step, which the stepper's sub-steps integrate exactly); the forces at each
+    # step's start miss by 0.11, the plain trapezoid (2nd order) by 0.005
     np.testing.assert_allclose(got, expected["housing_acceleration_m_s2"], rtol=0,
-                               atol=1e-9 * scale)
+                               atol=1e-3 * scale)
     for name in ("tacho_driving", "tacho_driven"):
         np.testing.assert_array_equal(_column(rows, name), expected[name])
     assert np.sum(np.diff(_column(rows, "tacho_driving")) > 0) >= 1   # pulses present
+
+
+def test_a_perfect_pairs_housing_difference_signal_holds_no_folded_force():
+    """The forces' step means keep the stiffness steps' content near the multiples of fs_int
+    out of the band (docs/sensor.md, "Forces"). At 1500 rpm and the defaults a revolution is
+    4096 steps, so what the chain's rate folds is synchronous with the shaft, at orders
+    kZ ± (4096 mod Z): the TSA keeps it and it is all that the difference signal of perfect
+    teeth without noise holds. Sampled at each step's start the 23/37 pair's energy ratio was
+    1.9e-4, with the means 1.7e-5 (16 steps per sample: 1.7e-6)."""
+    from gear_vibration_sim.monitoring import monitor_signal
+
+    cfg = params.updated(CFG, {"teeth_sun": 23, "teeth_planet": 37, "adc_bits": 0,
+                               "accelerometer_noise_density": 0.0})
+    rows = Stepper(cfg).advance(round(2.4 * FS))
+    blocks = monitor_signal(rows[:, 0], _column(rows, "housing_acceleration_m_s2"),
+                            np.unwrap(_column(rows, "driving_angle_rad")), 23, 10,
+                            settle_s=integrate.settling_time_s(cfg))
+    assert len(blocks) >= 3
+    for block in blocks:
+        assert block.indicators.energy_ratio < 5e-5, block.indicators
 
 
 def test_torsional_model_has_no_housing_signal_but_tachometers():
