@@ -336,11 +336,12 @@ def step(x, terms, ib, n_steps, h, p, tables, breaks, tangents, forces=None):
     housing, F_j = f_j (k_jj f_b(y_j) + 2ξ_jj y_j′) (N with f_j = k_m b_c m_j/m_c; see
     ``integrate.advance_kernel``; compiled apart like ``tangents``): the damping term's mean
     is 2ξ_jj Δy_j / h exactly, the stiffness term's the RK4 quadrature of f_b(y_j) over each
-    sub-step's stages, of the same 4th order as the state (an integral of the force rather
-    than its value at the step's start, so that the sensor chain's rate does not fold the
-    force's content near multiples of it into the band: docs/sensor.md, "Forces"). The loop
-    over steps is here, in one compiled function with the RK4 stages, so that the drivers'
-    calls cost nothing per step.
+    accepted sub-step's stages, of the state's 4th order where the sub-step is smooth (a
+    bearing clearance's kink, not split at, leaves its step's mean 1st order; an integral of
+    the force rather than its value at the step's start, so that the sensor chain's rate does
+    not fold the force's content near multiples of it into the band: docs/sensor.md,
+    "Forces"). The loop over steps is here, in one compiled function with the RK4 stages, so
+    that the drivers' calls cost nothing per step.
     """
     nb = breaks.shape[0]
     period = p[I_HUNTING]

@@ -22,7 +22,8 @@ into the channels of :data:`SENSOR_CHANNELS`. docs/sensor.md has the equations a
    :data:`ANTI_ALIAS_RIPPLE_DB`, at least :data:`ANTI_ALIAS_STOPBAND_DB` dB down from fs/2 on),
    then every ``internal_steps_per_sample``-th value: output sample k is the filtered value at
    internal index k × steps. With 1 step per sample there is nothing to decimate and no filter
-   (what lay above fs/2 in the forces was folded when the integrator sampled them).
+   (what lay above fs/2 in the forces folds at fs; the stepper's forces are each step's mean,
+   whose box damps what lies near the multiples of fs_int: docs/sensor.md, "Forces").
 3. Sensor noise: white Gaussian, one-sided PSD = ``accelerometer_noise_density``², so
    σ = density √(fs/2); sample k's value depends only on (``noise_seed``, k).
 4. ADC: mid-tread quantiser, full scale = the input span (−FS/2 ... FS/2 − step), step
@@ -513,7 +514,8 @@ class SensorChain:
         the output samples in columns ``angle_column`` and ``angle_column + 1``.
         ``forces_internal`` (2, n × internal_steps_per_sample), C-contiguous float64: the
         reaction forces on the housing of the driving and driven gears' bearings (N), element i
-        at internal time (``sample`` × steps + i) / fs_int.
+        for internal step i, from (``sample`` × steps + i) / fs_int (the stepper gives each
+        step's mean: docs/sensor.md, "Forces").
         """
         n = rows.shape[0]
         if (forces_internal.shape != (2, n * self._steps) or rows.ndim != 2

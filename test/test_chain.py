@@ -96,6 +96,35 @@ def test_a_perfect_pairs_housing_difference_signal_holds_no_folded_force():
         assert block.indicators.energy_ratio < 5e-5, block.indicators
 
 
+def test_the_forces_step_means_converge_at_4th_order_where_the_teeth_part(monkeypatch):
+    """Each accepted sub-step enters a step's mean once: without friction the stepper splits a
+    step where the teeth part or meet and redoes the sub-step it cut (``rk4.step``), which
+    must not count. At 5 N·m and 10 750 rpm the teeth part in a tenth of the samples; the
+    means of 8 and 16 steps per sample, over the 8-step grid, against those of 64: the error
+    falls 10× per halving (4th order: 16×; a mean that also counted the redone sub-step fell
+    2.2×, an outside review)."""
+    cfg = params.updated(CFG, {"friction_model": "constant", "friction_coefficient": 0.0,
+                               "load_torque_nm": 5.0, "speed_rpm": 10750.0})
+    captured: list[np.ndarray] = []
+    process_rows = SensorChain.process_rows
+
+    def spy(chain, forces, rows, angle_column, column):
+        captured.append(forces.copy())
+        process_rows(chain, forces, rows, angle_column, column)
+
+    monkeypatch.setattr(SensorChain, "process_rows", spy)
+    n, means = 1500, {}
+    for steps in (8, 16, 64):
+        captured.clear()
+        stepper = Stepper(params.updated(cfg, {"internal_steps_per_sample": steps}))
+        stepper.advance(n)
+        if steps == 8:
+            assert stepper.contact_loss_share > 0.05     # the crossings are there
+        means[steps] = np.concatenate(captured, axis=1).reshape(2, 8 * n, steps // 8).mean(axis=2)
+    errors = [np.max(np.abs(means[steps] - means[64])) for steps in (8, 16)]
+    assert errors[0] / errors[1] > 6.0, errors
+
+
 def test_torsional_model_has_no_housing_signal_but_tachometers():
     rows = Stepper(params.updated(CFG, {"model": "torsional"})).advance(4000)
     acc = _column(rows, "housing_acceleration_m_s2")

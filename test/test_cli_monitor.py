@@ -919,7 +919,7 @@ def _rows(path: Path) -> list[dict[str, str]]:
 def test_a_datasets_folder_is_one_table_of_each_runs_blocks_labelled(dataset, tmp_path):
     """Each run's rows are the blocks 'monitor' gives its MCAP file alone, under its id and the
     manifest's labels; the cracked gear's FM4 stands far above the healthy one's (with perfect
-    teeth the healthy residual is the integration's residue, docs/faults.md "Signatures")."""
+    teeth the healthy residual is the sensor noise, docs/faults.md "Signatures")."""
     from gear_vibration_sim import datasets
 
     folder, spec = dataset

@@ -155,7 +155,7 @@ def _series(grade: int, fault: str) -> np.ndarray:
 @pytest.mark.parametrize("fault", ["crack", "spall", "spall_length"])
 def test_on_perfect_teeth_crack_and_spall_raise_fm4_na4_and_sidebands_monotonically(fault):
     """The issue's signature where the tooth's own content does not hide it: perfect teeth
-    (the healthy TSA a small near-Gaussian residue, mostly the integration's: FM4 ~ 2.9), the
+    (the healthy TSA a small near-Gaussian residue, mostly the sensor noise: FM4 ~ 2.8), the
     crack deepening 0.5, 1, 2 mm,
     the spall widening to 25, 50, 75 % of the face and lengthening to 0.5, 1, 2 mm (the
     crack's series) over half of it: FM4, NA4 and the sidebands at GMF +- k f_driving grow at
@@ -183,7 +183,7 @@ def test_with_the_healthy_gears_class_5_teeth_crack_and_spall_raise_fm4_na4_and_
         assert np.all(np.diff(column) > 0), found
     assert np.all(found[1:, :2] > 7.0) and np.all(found[0, :2] < 3.0), found
     # the driven gear's content reaches the driving gear's signal: what the comb filter
-    # leaves of it makes the healthy residual smooth (FM4 2.41 against 2.86 on perfect teeth)
+    # leaves of it makes the healthy residual smooth (FM4 2.29 against 2.78 on perfect teeth)
     assert found[0, 0] < _series(0, fault)[0, 0] - 0.3, found
 
 
