@@ -315,6 +315,18 @@ def accelerations(x, terms, p, tables):
                             terms, p, tables)
 
 
+@inline_jit
+def stage_spring(stages, j, clearance):
+    """The RK4 weights 1, 2, 2, 1 (:func:`rk4`'s) of the bearing deflection f_b(y_j) (j = 0:
+    y1, 1: y2) at the four stage states ``stages`` that :func:`rk4` returns: × h/6, a
+    sub-step's quadrature of f_b(y_j) (:func:`step`'s force means).
+    """
+    sa, sb, sc, sd = stages
+    return (dead_zone(sa[j], clearance)
+            + 2.0 * (dead_zone(sb[j], clearance) + dead_zone(sc[j], clearance))
+            + dead_zone(sd[j], clearance))
+
+
 @noalloc_jit
 def step(x, terms, ib, n_steps, h, p, tables, breaks, tangents, forces=None):
     """Advance the state tuple ``x`` (and the tangent rows in place) by ``n_steps`` steps of
@@ -403,15 +415,8 @@ def step(x, terms, ib, n_steps, h, p, tables, breaks, tangents, forces=None):
                     tangent_rk4(tangents, h1, p, tables, x, new, stages, terms, mt, et,
                                 after_split or split)
                 if forces is not None:
-                    sa, sb, sc, sd = stages
-                    spring1 += h1 / 6.0 * (
-                        dead_zone(sa[0], clearance) + 2.0 * (dead_zone(sb[0], clearance)
-                                                             + dead_zone(sc[0], clearance))
-                        + dead_zone(sd[0], clearance))
-                    spring2 += h1 / 6.0 * (
-                        dead_zone(sa[1], clearance) + 2.0 * (dead_zone(sb[1], clearance)
-                                                             + dead_zone(sc[1], clearance))
-                        + dead_zone(sd[1], clearance))
+                    spring1 += h1 / 6.0 * stage_spring(stages, 0, clearance)
+                    spring2 += h1 / 6.0 * stage_spring(stages, 1, clearance)
                 after_split = split
                 x, terms = new, et
                 left -= h1
