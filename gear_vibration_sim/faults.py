@@ -166,13 +166,12 @@ class Faults:
         # before the crack, whose bound on a broken tooth moves with it (the crack's refusal
         # hid the breakage's bound, an outside review)
         if self.has_breakage:
-            eccentric = self.eccentricity_driving_m + self.eccentricity_driven_m
-            limit = max_breakage_ratio(pair, self.breakage_gear, eccentric)
+            limit = max_breakage_ratio(pair, self.breakage_gear, both)
             if self.breakage_ratio > limit * (1 + 1e-12):       # round-off of the limit
                 leaves = ("leaves contact before the next pair enters" if self.breakage_gear
                           == GEARS[0] else "enters contact after the pair ahead has left")
-                shifted = (f" (with the eccentricities' {eccentric:g} m, which shift the "
-                           "contact's ends)" if eccentric > 0 else "")
+                shifted = (f" (with the eccentricities' {both:g} m, which shift the "
+                           "contact's ends)" if both > 0 else "")
                 raise ParameterError("breakage_ratio", self.breakage_ratio,
                                      f"breakage_ratio ≤ {inside(limit, 'high')} for the "
                                      f"{self.breakage_gear} gear{shifted}: beyond it the broken "
