@@ -95,10 +95,10 @@ gear_vibration:
     record_split_size_mb: 0.0  # [MB] a finite number, 0 ≤ record_split_size_mb ≤ 1e+06 MB
     record_split_duration_s: 0.0  # [s] a finite number, 0 ≤ record_split_duration_s ≤ 1e+07 s
     # sensor
-    housing_mode_frequencies_hz: [1350.0, 2600.0, 4200.0]  # [Hz] a non-empty list of numbers, each a finite number, 0 < housing_mode_frequencies_hz < 1e+06 Hz
-    housing_mode_damping_ratios: [0.02, 0.015, 0.025]  # a non-empty list of numbers, each a finite number, 0 < housing_mode_damping_ratios < 1
-    housing_mode_gains: [0.02, 0.015, 0.01]  # [1/kg] a non-empty list of numbers, each a finite number, -1000 ≤ housing_mode_gains ≤ 1000 1/kg
-    housing_mode_gains_driven: [0.008, -0.006, 0.004]  # [1/kg] a non-empty list of numbers, each a finite number, -1000 ≤ housing_mode_gains_driven ≤ 1000 1/kg
+    housing_mode_frequencies_hz: [1350.0, 2600.0, 4200.0]  # [Hz] a non-empty list of numbers [a, b, ...], each a finite number, 0 < housing_mode_frequencies_hz < 1e+06 Hz
+    housing_mode_damping_ratios: [0.02, 0.015, 0.025]  # a non-empty list of numbers [a, b, ...], each a finite number, 0 < housing_mode_damping_ratios < 1
+    housing_mode_gains: [0.02, 0.015, 0.01]  # [1/kg] a non-empty list of numbers [a, b, ...], each a finite number, -1000 ≤ housing_mode_gains ≤ 1000 1/kg
+    housing_mode_gains_driven: [0.008, -0.006, 0.004]  # [1/kg] a non-empty list of numbers [a, b, ...], each a finite number, -1000 ≤ housing_mode_gains_driven ≤ 1000 1/kg
     accelerometer_noise_density: 4.0e-05  # [(m/s^2)/sqrt(Hz)] a finite number, 0 ≤ accelerometer_noise_density ≤ 10 (m/s^2)/sqrt(Hz)
     noise_seed: 0  # an integer, 0 ≤ noise_seed ≤ 2147483647
     adc_bits: 24  # an integer, 0 or 2 ≤ adc_bits ≤ 32

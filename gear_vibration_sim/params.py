@@ -59,7 +59,7 @@ class Param:
         """Human-readable description of the allowed values, used in every error message."""
         if self.type is tuple:
             element = dataclasses.replace(self, default=0.0)
-            return f"a non-empty list of numbers, each {element.allowed()}"
+            return f"a non-empty list of numbers [a, b, ...], each {element.allowed()}"
         if self.choices:
             return "one of " + ", ".join(repr(c) for c in self.choices)
         if self.type is bool:
@@ -116,10 +116,13 @@ class Param:
     def typed(self, value: Any) -> bool | int | float | str | tuple[float, ...]:
         """``value`` coerced to this parameter's type as :meth:`validate` does, its range not
         checked (:class:`ParameterError` for a wrong type, a non-finite number, a string not
-        among the choices): what a file or an assignment gives, whose range :func:`updated`
-        checks with the rest of the configuration.
+        among the choices, telling the range all the same): what a file or an assignment
+        gives, whose range :func:`updated` checks with the rest of the configuration.
         """
-        return dataclasses.replace(self, low=None, high=None, zero_or=False).validate(value)
+        try:
+            return dataclasses.replace(self, low=None, high=None, zero_or=False).validate(value)
+        except ParameterError:
+            raise ParameterError(self.name, value, self.allowed()) from None
 
     def _validate_array(self, value: Any) -> tuple[float, ...]:
         """``value`` (a non-empty sequence of numbers) as a tuple of floats, each element

@@ -79,6 +79,22 @@ def test_assignment_parsing():
         params.parse_assignment("speed_rpm")
 
 
+@pytest.mark.parametrize(("text", "allowed"), [
+    ("speed_rpm=abc", "a finite number, 1 ≤ speed_rpm ≤ 20000 rpm"),
+    ("internal_steps_per_sample=2.5", "an integer, 1 ≤ internal_steps_per_sample ≤ 1000"),
+    ("housing_mode_gains=1,2,3", "a non-empty list of numbers [a, b, ...], each a finite "
+                                 "number, -1000 ≤ housing_mode_gains ≤ 1000 1/kg"),
+])
+def test_an_assignment_of_the_wrong_type_is_told_the_range_too(text, allowed):
+    """The type is checked as the value is read, its range later with the whole
+    configuration; a value of the wrong type is told the whole of what is allowed, as the
+    node tells it (a review: the CLI said "a finite number" alone).
+    """
+    with pytest.raises(ParameterError) as caught:
+        params.parse_assignment(text)
+    assert caught.value.allowed == allowed
+
+
 def test_cross_field_check():
     with pytest.raises(ParameterError, match="fractal_cutoff_length_m"):
         params.updated(params.defaults(), {"fractal_cutoff_length_m": 1e-2})
