@@ -73,12 +73,17 @@ def test_a_link_keeps_pointing_at_its_target_and_a_fifo_stays_a_fifo(tmp_path):
                                                           "to_fifo.csv"]
 
 
-def test_an_output_that_cannot_be_made_names_the_path_given(tmp_path):
+@pytest.mark.parametrize("below", [(), ("b", "c")])
+def test_an_output_that_cannot_be_made_names_the_path_given_and_the_file_in_its_way(
+        tmp_path, below):
     (tmp_path / "afile").write_text("")
-    wanted = tmp_path / "afile" / "x.csv"
-    with pytest.raises(OSError) as caught, atomic_output(wanted):
+    wanted = tmp_path.joinpath("afile", *below, "x.csv")
+    with pytest.raises(NotADirectoryError) as caught, atomic_output(wanted):
         pass
-    assert caught.value.filename == str(wanted) and "cannot write" in str(caught.value)
+    assert caught.value.filename == str(wanted)
+    assert f"cannot write the output: {tmp_path / 'afile'} is a file, not a folder" in str(
+        caught.value)
+    assert (tmp_path / "afile").read_text() == ""
 
 
 def test_progress_bar_writes_to_the_stream_of_its_time(capsys):

@@ -67,6 +67,10 @@ def atomic_output(path: str | Path) -> Iterator[Path]:
         return
     target = Path(os.path.realpath(path))
     made = [d for d in (target.parent, *target.parent.parents) if not d.exists()]
+    above = made[-1].parent if made else target.parent     # the nearest folder that exists
+    if not above.is_dir():      # mkdir would say "File exists", naming neither (a review)
+        raise NotADirectoryError(errno.ENOTDIR, f"cannot write the output: {above} is a file, "
+                                 "not a folder", str(path))
     try:
         try:
             target.parent.mkdir(parents=True, exist_ok=True)
