@@ -9,6 +9,7 @@ fresh :class:`SensorStream` produces for that configuration (compared after dese
 
 from __future__ import annotations
 
+import re
 import signal
 import subprocess
 import sys
@@ -468,7 +469,7 @@ def test_a_recorded_run_up_carries_its_profile_and_plots_a_spectrogram(tmp_path,
                  "--set", "speed_profile_duration_s=1.5"]) == 0
     config = read_info(out).config
     assert config["speed_profile"] == "ramp" and config["speed_profile_end_rpm"] == 1500.0
-    for extra in ([], ["--orders", "--segment", "2048"]):
+    for extra in ([], ["--segment", "2048"], ["--orders", "--revolutions", "4"]):
         png = tmp_path / f"s{len(extra)}.png"
         assert main(["plot", str(out), "--spectrogram", "housing_acceleration_m_s2",
                      "--out", str(png), *extra]) == 0
@@ -476,3 +477,37 @@ def test_a_recorded_run_up_carries_its_profile_and_plots_a_spectrogram(tmp_path,
     assert main(["plot", str(out), "--spectrogram", "nope", "--out",
                  str(tmp_path / "n.png")]) == 2
     assert "--spectrogram" in capsys.readouterr().err and not (tmp_path / "n.png").exists()
+
+
+SAMPLES = "2501"
+"""Samples of a 0.5 s run at 5 kHz (:data:`SETS`), both ends included."""
+WHOLE = r"\(the whole revolutions in the signal\)"
+
+
+@pytest.mark.parametrize(("extra", "said"), [
+    (["--segment", "100000000"], "'--segment' = 100000000 is not allowed: an integer, "
+                                 f"4 ≤ --segment ≤ {SAMPLES} \\(the run's samples\\)"),
+    (["--segment", "0"], f"'--segment' = 0 is not allowed: an integer, 4 ≤ --segment ≤ {SAMPLES}"),
+    (["--orders", "--revolutions", "0"], "'--revolutions' = 0 is not allowed: an integer, "
+                                         f"1 ≤ revolutions ≤ [67] {WHOLE}"),
+    (["--orders", "--revolutions", "8"], "'--revolutions' = 8 is not allowed: an integer, "
+                                         f"1 ≤ revolutions ≤ [67] {WHOLE}"),
+    (["--orders", "--segment", "2048"], "an order map \\(--orders\\) takes --revolutions"),
+    (["--revolutions", "4"], "give --orders too"),
+    (["--segment", "4096"], "plot: error: --segment is an option of --spectrogram CHANNEL"),
+])
+def test_a_spectrograms_length_the_run_cannot_give_is_refused_naming_the_option(
+        tmp_path, capsys, extra, said):
+    """``plot --spectrogram``'s samples (``--segment``) or revolutions (``--orders
+    --revolutions``) per spectrum beyond the run's, or the option of the other map, exit 2
+    naming the option the user typed (a new user's pass: the core's 'x' and 'revolutions'
+    were named, and ``--orders --segment 100`` drew 1 revolution per spectrum unsaid). The
+    run turns 7.5 times (0.5 s at 900 rpm); the order map takes the whole revolutions
+    within the resampling's margin samples at both ends."""
+    out = tmp_path / "run.mcap"
+    assert main(["record", "--duration", "0.5", "--out", str(out), *SETS]) == 0
+    png = tmp_path / "s.png"
+    spectrogram = [] if extra[0] == "--segment" and extra[1] == "4096" else [
+        "--spectrogram", "housing_acceleration_m_s2"]
+    assert main(["plot", str(out), *spectrogram, "--out", str(png), *extra]) == 2
+    assert re.search(said, capsys.readouterr().err) and not png.exists()

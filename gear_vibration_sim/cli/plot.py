@@ -6,11 +6,12 @@ frequencies), the Hann-windowed amplitude spectrum of the whole run
 (``analysis.signals.amplitude_spectrum``, mean removed) on the right, in the channel's SI unit.
 
 ``--spectrogram CHANNEL`` draws instead that channel's spectrogram (frequency against time,
-``analysis.signals.spectrogram``), e.g. of a run-up (docs/profiles.md); with ``--orders``, its
-order map against the driving shaft's angle (``order_spectrogram``, orders of the driving
-gear: the mesh at order z1 stays horizontal whatever the speed). The mesh frequency the
-recording's speed profile predicts (or its order) is drawn over it when the recording carries
-its configuration.
+``analysis.signals.spectrogram``, ``--segment`` samples per spectrum), e.g. of a run-up
+(docs/profiles.md); with ``--orders``, its order map against the driving shaft's angle
+(``order_spectrogram``, ``--revolutions`` per spectrum, orders of the driving gear: the mesh
+at order z1 stays horizontal whatever the speed). The mesh frequency the recording's speed
+profile predicts (or its order) is drawn over it when the recording carries its
+configuration.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from gear_vibration_sim.cli.common import atomic_output, require_suffix
-from gear_vibration_sim.errors import ParameterError
+from gear_vibration_sim.errors import GearVibrationError, ParameterError
 
 if TYPE_CHECKING:   # imported where it is used: the CLI starts without matplotlib
     from matplotlib.figure import Figure
@@ -33,6 +34,10 @@ SHOWN_SAMPLES = 1024
 SPECTRUM_POINTS = 2048
 """Most points of a spectrum panel, its bins peak-held beyond (``plots.peak_held``): about four
 per pixel column of the panel."""
+SEGMENT_SAMPLES = 4096
+"""Samples per spectrum of ``--spectrogram`` (``--segment``'s default)."""
+REVOLUTIONS = 8
+"""Revolutions per spectrum of ``--orders`` (``--revolutions``' default)."""
 NAME = "plot"
 HELP = "plot a recording's waveform channels and their amplitude spectra to a PNG"
 
@@ -47,9 +52,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--orders", action="store_true",
                         help="with --spectrogram: orders of the driving shaft (needs "
                         "driving_angle_rad) instead of frequency")
-    parser.add_argument("--segment", metavar="N", type=int, default=4096,
-                        help="with --spectrogram: samples per spectrum (default 4096); with "
-                        "--orders, revolutions per spectrum = N // 512")
+    parser.add_argument("--segment", metavar="N", type=int,
+                        help="with --spectrogram: samples per spectrum (default "
+                        f"{SEGMENT_SAMPLES})")
+    parser.add_argument("--revolutions", metavar="N", type=int,
+                        help="with --spectrogram --orders: revolutions of the driving shaft "
+                        f"per spectrum, its orders' bins 1/N apart (default {REVOLUTIONS})")
 
 
 def waveform_figure(channels: list[str], rows: np.ndarray, title: str = "") -> Figure:
@@ -90,9 +98,12 @@ def waveform_figure(channels: list[str], rows: np.ndarray, title: str = "") -> F
 
 
 def spectrogram_of(channels: list[str], rows: np.ndarray, channel: str, orders: bool,
-                   segment: int, config: Mapping[str, Any] | None, title: str = "") -> Figure:
-    """Figure: the spectrogram (or order map) of one channel, with the mesh frequency (or
-    order) the configuration's speed profile predicts.
+                   per_spectrum: int, config: Mapping[str, Any] | None, title: str = ""
+                   ) -> Figure:
+    """Figure: the spectrogram of one channel, ``per_spectrum`` samples per spectrum (or its
+    order map, ``per_spectrum`` revolutions per spectrum), with the mesh frequency (or order)
+    the configuration's speed profile predicts. What the run cannot give is refused naming
+    the option (``--segment``, ``--revolutions``, ``--orders``).
     """
     from gear_vibration_sim import plots
     from gear_vibration_sim.analysis.signals import order_spectrogram, spectrogram
@@ -113,15 +124,24 @@ def spectrogram_of(channels: list[str], rows: np.ndarray, channel: str, orders: 
         teeth = GearPair.from_config(cfg).teeth_1
     if orders:
         if "driving_angle_rad" not in channels:
-            raise ParameterError("--orders", channel, "a recording with driving_angle_rad")
+            raise GearVibrationError(f"--orders needs the channel driving_angle_rad, which the "
+                                     f"recording lacks (its channels: {', '.join(channels[1:])})")
         angle = np.unwrap(rows[:, channels.index("driving_angle_rad")])
-        spec = order_spectrogram(time_s, x, angle, revolutions=max(1, segment // 512))
+        try:
+            spec = order_spectrogram(time_s, x, angle, revolutions=per_spectrum)
+        except ParameterError as exc:
+            if exc.name != "revolutions":
+                raise
+            raise ParameterError("--revolutions", per_spectrum, exc.allowed) from None
         if teeth is not None:
             lines[f"mesh order {teeth}"] = (spec.time, np.full(len(spec.time), float(teeth)))
         ylabel = "order of the driving shaft"
     else:
+        if not 4 <= per_spectrum <= len(x):
+            raise ParameterError("--segment", per_spectrum, f"an integer, 4 ≤ --segment ≤ "
+                                 f"{len(x)} (the run's samples)")
         fs = 1.0 / float(np.median(np.diff(time_s)))
-        spec = spectrogram(x, fs, segment=segment, t0=float(time_s[0]))
+        spec = spectrogram(x, fs, segment=per_spectrum, t0=float(time_s[0]))
         if teeth is not None:
             lines["mesh frequency (speed profile)"] = (
                 spec.time, teeth * speed_profile(cfg).value(spec.time) / 60.0)
@@ -135,13 +155,25 @@ def run(args: argparse.Namespace) -> int:
     from gear_vibration_sim import plots
     from gear_vibration_sim.recordings.reading import read_info, read_waveform
 
+    given = {"--orders": args.orders, "--segment": args.segment is not None,
+             "--revolutions": args.revolutions is not None}
+    alone = [name for name, used in given.items() if used]
+    if args.spectrogram is None and alone:
+        raise GearVibrationError(f"{alone[0]} is an option of --spectrogram CHANNEL")
+    if args.orders and given["--segment"]:
+        raise GearVibrationError("--segment is the samples per spectrum of a frequency map; "
+                                 "an order map (--orders) takes --revolutions")
+    if given["--revolutions"] and not args.orders:
+        raise GearVibrationError("--revolutions is the revolutions per spectrum of an order "
+                                 "map: give --orders too (a frequency map takes --segment)")
     channels, rows = read_waveform(args.file, args.topic)
     if args.spectrogram is not None:
-        fig = spectrogram_of(channels, rows, args.spectrogram, args.orders, args.segment,
+        chosen, default = ((args.revolutions, REVOLUTIONS) if args.orders
+                           else (args.segment, SEGMENT_SAMPLES))
+        per_spectrum = default if chosen is None else chosen
+        fig = spectrogram_of(channels, rows, args.spectrogram, args.orders, per_spectrum,
                              read_info(args.file).config,
                              title=f"{args.file.name}: {args.spectrogram}")
-    elif args.orders:
-        raise ParameterError("--orders", True, "used with --spectrogram CHANNEL")
     else:
         fig = waveform_figure(channels, rows, title=f"{args.file.name}: {len(rows)} samples")
     with atomic_output(args.out) as tmp:
