@@ -511,3 +511,15 @@ def test_a_spectrograms_length_the_run_cannot_give_is_refused_naming_the_option(
         "--spectrogram", "housing_acceleration_m_s2"]
     assert main(["plot", str(out), *spectrogram, "--out", str(png), *extra]) == 2
     assert re.search(said, capsys.readouterr().err) and not png.exists()
+
+
+def test_an_order_map_of_a_run_without_the_shaft_angle_says_what_it_lacks(tmp_path, capsys):
+    out = tmp_path / "run.mcap"
+    assert main(["record", "--duration", "0.2", "--out", str(out), *SETS,
+                 "--set", "channels=housing_acceleration_m_s2"]) == 0
+    png = tmp_path / "s.png"
+    assert main(["plot", str(out), "--spectrogram", "housing_acceleration_m_s2", "--orders",
+                 "--out", str(png)]) == 2
+    assert ("--orders needs the channel driving_angle_rad, which the recording lacks (its "
+            "channels: housing_acceleration_m_s2)") in capsys.readouterr().err
+    assert not png.exists()
