@@ -113,7 +113,8 @@ def _mapping(field: str, value: Any, keys: tuple[str, ...] | None = None) -> dic
     unknown = [k for k in value if k not in (keys or params.SCHEMA)]
     if unknown:
         raise ParameterError(f"{field}.{unknown[0]}", value[unknown[0]],
-                             f"a key among {allowed}")
+                             f"a key among {allowed}" if keys
+                             else params.known_parameter(str(unknown[0])))
     return value
 
 
@@ -253,8 +254,8 @@ def _factors(factors: Any) -> tuple[dict[str, list[Any]], dict[str, dict[str, An
                 grid[name] = list(cases[name])
             continue
         if name not in params.SCHEMA:
-            raise ParameterError(field, factor, "a key among parameters of the schema "
-                                 "(docs/parameters.md), or a cases factor")
+            raise ParameterError(field, factor, f"{params.known_parameter(str(name))}, or a cases "
+                                 "factor")
         if len(factor) != 1:
             raise ParameterError(field, factor, f"exactly one of {', '.join(FACTOR_KINDS)}")
         if "random" in factor:

@@ -151,7 +151,7 @@ def test_run_id_is_the_hash_of_configuration_duration_and_format():
     ({"duration_s": 1, "runs": 0}, "runs", "≥ 1"),
     ({"duration_s": 1, "base": {"speed_rpm": -3}}, "base.speed_rpm", "1 ≤ speed_rpm"),
     ({"duration_s": 1, "factors": {"no_such": {"values": [1]}}}, "factors.no_such",
-     "parameters of the schema"),
+     "a known parameter (none has a similar name; see docs/parameters.md), or a cases factor"),
     ({"duration_s": 1, "factors": {"speed_rpm": {"values": [10, 1e6]}}},
      "factors.speed_rpm.values[1]", "20000"),
     ({"duration_s": 1, "factors": {"speed_rpm": {"values": [10], "range": {}}}},
@@ -237,6 +237,11 @@ def test_run_id_is_the_hash_of_configuration_duration_and_format():
      "factors.publish_rate_hz", "which the data do not depend on"),
     ({"duration_s": 1, "factors": {"speed_profile_end_rpm": {"values": [1000.0, 2000.0]}}},
      "factors.speed_profile_end_rpm", "a speed_profile 'constant' reads no"),
+    # a misspelt parameter is told the closest, as --set and the node tell it (a review)
+    ({"duration_s": 1, "factors": {"sped_rpm": {"values": [1000.0, 2000.0]}}},
+     "factors.sped_rpm", "did you mean 'speed_rpm'?"),
+    ({"duration_s": 1, "base": {"lod_torque_nm": 50.0}}, "base.lod_torque_nm",
+     "did you mean 'load_torque_nm'?"),
 ])
 def test_bad_spec_names_the_field(doc, field, allowed):
     with pytest.raises(ParameterError) as err:
@@ -361,7 +366,7 @@ def test_a_fault_factor_that_makes_no_fault_is_refused(factors, name):
     ({"fault": {"cases": {"crack": {"crack_depth_m": -1.0}}}},
      "factors.fault.cases.crack.crack_depth_m", "crack_depth_m"),
     ({"fault": {"cases": {"crack": {"crak_depth_m": 1e-3}}}},
-     "factors.fault.cases.crack.crak_depth_m", "parameters of the schema"),
+     "factors.fault.cases.crack.crak_depth_m", "a known parameter (did you mean 'crack_depth_m'?"),
     ({"fault": {"cases": CASES, "seed": -2}}, "factors.fault.seed", "≥ 0"),
     ({"fault": {"cases": []}}, "factors.fault.cases", "non-empty mapping"),
     ({"status": {"cases": CASES}}, "factors.status", "the manifest's columns"),
