@@ -167,7 +167,8 @@ def load(path: str | Path, assignments: Iterable[str] = (), check: bool = True) 
     ``check`` is False: for its names alone); a file that cannot be read or parsed raises
     ParameterError naming ``--fleet`` and the file.
     """
-    return parse(params.read_params_file(path, "--fleet"), assignments, check)
+    return parse(params.read_params_file(path, "--fleet", "a readable fleet YAML mapping",
+                                         "fleet: {gearboxes: N}"), assignments, check)
 
 
 def _check_runs(fleet: Fleet, defaults: Mapping[str, Any], overrides: Mapping[str, Any],

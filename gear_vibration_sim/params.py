@@ -651,12 +651,15 @@ def parse_assignment(text: str) -> tuple[str, Any]:
 _PARAMS_FILE = "a readable ROS params YAML mapping"
 
 
-def read_params_file(path: str | Path, option: str = "--params") -> dict[str, Any]:
+def read_params_file(path: str | Path, option: str = "--params", kind: str = _PARAMS_FILE,
+                     example: str = f"{NODE_NAME}: ros__parameters: {{name: value}}"
+                     ) -> dict[str, Any]:
     """The document of a ROS params YAML, a mapping; raise :class:`ParameterError` (naming
     ``option`` and the file) if it cannot be read, does not parse as YAML, is empty (or only
-    comments) or is not a mapping.
+    comments) or is not a mapping. ``kind`` says what the file must be and ``example`` what an
+    empty one should hold, for a YAML file of another kind (a fleet file).
     """
-    allowed = _PARAMS_FILE
+    allowed = kind
     try:
         with open(path, encoding="utf-8") as f:
             doc = load_yaml_text(f)
@@ -670,7 +673,7 @@ def read_params_file(path: str | Path, option: str = "--params") -> dict[str, An
                              f"{problem}{at}") from None
     if doc is None:
         raise ParameterError(option, str(path), f"{allowed}; the file is empty (or only "
-                             f"comments): write {NODE_NAME}: ros__parameters: {{name: value}}")
+                             f"comments): write {example}")
     if not isinstance(doc, dict):
         raise ParameterError(option, str(path), allowed)
     return doc

@@ -146,6 +146,30 @@ def test_a_gearbox_its_gears_refuse_is_named_before_any_starts(tmp_path, capfd):
     assert "gearbox_02.breakage_ratio" in err and "recording discarded" in err
     assert list(recording.iterdir()) == []     # gearbox_01's, of no tick: deleted
 
+
+@pytest.mark.parametrize(("content", "words"), [
+    (None, "a readable fleet YAML mapping ([Errno 2]"),
+    ("# nothing yet\n", "a readable fleet YAML mapping; the file is empty (or only comments): "
+                        "write fleet: {gearboxes: N}"),
+    ("- 1\n", "a readable fleet YAML mapping"),
+])
+def test_a_fleet_file_that_cannot_be_read_is_told_what_a_fleet_file_is(tmp_path, content, words):
+    """Missing, empty or no mapping: refused naming --fleet and the file as a fleet file, and
+    the empty one told what the smallest holds (a new user's pass: it was told to be a ROS
+    params file and to write a node section)."""
+    path = tmp_path / "fleet.yaml"
+    if content is not None:
+        path.write_text(content)
+    with pytest.raises(ParameterError) as info:
+        fleet_config.load(path)
+    assert info.value.name == "--fleet" and info.value.value == str(path)
+    assert info.value.allowed.startswith(words)
+    if content is None:
+        return
+    path.write_text("fleet: {gearboxes: 2}\n")      # what the refusal told to write
+    assert fleet_config.load(path).names == ("gearbox_01", "gearbox_02")
+
+
 def test_the_shipped_fleet_file_is_valid():
     fleet = fleet_config.load(fleet_config.__file__.replace("gear_vibration_sim/fleet_config.py",
                                                             "config/fleet.yaml"))
