@@ -146,3 +146,18 @@ def test_an_option_typed_beats_the_params_file_and_set_beats_both(tmp_path):
     assert config_from_args(args, model=None)["model"] == "gear-bearing"
     args.assignments = ["model=gear-bearing"]
     assert config_from_args(args, model="torsional")["model"] == "gear-bearing"
+
+
+@pytest.mark.parametrize("argv", [["info", "x.mcap", "--out", "y.csv"],
+                                  ["simulate", "--duration", "1", "--out", "a.csv", "--bogus"]])
+def test_an_unknown_option_is_told_by_the_command_it_follows(capsys, argv):
+    """Exit 2 with the command's usage and name (a new user's pass: the top-level usage and
+    'gear-vibration-sim: error' were printed, naming no command)."""
+    from gear_vibration_sim.cli import main
+
+    with pytest.raises(SystemExit) as stop:
+        main(argv)
+    err = capsys.readouterr().err
+    assert stop.value.code == 2
+    assert err.startswith(f"usage: gear-vibration-sim {argv[0]} ")
+    assert f"gear-vibration-sim {argv[0]}: error: unrecognized arguments: " in err

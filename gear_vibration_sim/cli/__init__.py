@@ -44,7 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
     for module in _commands():
         p = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
         module.add_arguments(p)
-        p.set_defaults(func=module.run)
+        p.set_defaults(func=module.run, command_parser=p)
     return parser
 
 
@@ -92,7 +92,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("gear-vibration-sim: interrupted", file=sys.stderr)
         return 128 + signal.SIGINT
-    args = parser.parse_args(argv)
+    args, unknown = parser.parse_known_args(argv)
+    if unknown:     # told by the command's parser: its usage, its name (exits 2)
+        args.command_parser.error(f"unrecognized arguments: {' '.join(unknown)}")
     in_main = threading.current_thread() is threading.main_thread()
     previous = _catch_stopping_signals() if in_main else {}
     try:
