@@ -3,15 +3,15 @@
 A synthetic 60 s run at 25.6 kHz (the node's default rate): every waveform channel the node
 publishes (filled with noise) plus the shaft angles ``driving_angle_rad`` and ``driven_angle_rad``
 and their tachometers ``tacho_driving``, ``tacho_driven`` (1 for ``tacho_pulse_width_s`` from each
-revolution's start, else 0), the acceleration channels (y1 and the housing accelerometer,
-``monitor``'s default) a gear signal with a tooth fault (``monitoring.synthetic``); ``monitor``
-synchronises on ``tacho_driving`` as it does by default. The run is written as the recorder writes
-MCAP (one waveform message per 50 Hz tick) and as ``simulate`` writes NPZ and CSV, and ``monitor
---gear driving --revolutions 10`` is timed on each, in this process (CLI imports done before
-timing). The driving gear turns at 1500 rpm: 1500 revolutions, the last ending after the last
-sample, so 149 blocks. Then the incremental API: the same samples fed to ``BlockMonitor`` in
-512-sample chunks, as a node would; its figure is the real-time factor (signal seconds per second
-of processing).
+revolution's start, else 0) and the mesh phase (z1 cycles per driving turn), the acceleration
+channels (y1 and the housing accelerometer, ``monitor``'s default) a gear signal with a tooth fault
+(``monitoring.synthetic``); ``monitor`` synchronises on ``tacho_driving`` as it does by default.
+The run is written as the recorder writes MCAP (one waveform message per 50 Hz tick) and as
+``simulate`` writes NPZ and CSV, and ``monitor --gear driving --revolutions 10`` is timed on each,
+in this process (CLI imports done before timing). The driving gear turns at 1500 rpm: 1500
+revolutions, the last ending after the last sample, so 149 blocks. Then the incremental API: the
+same samples fed to ``BlockMonitor`` in 512-sample chunks, as a node would; its figure is the
+real-time factor (signal seconds per second of processing).
 
     .venv/bin/python benchmarks/monitor.py
 
@@ -60,6 +60,9 @@ def synthetic_run() -> tuple[list[str], np.ndarray, dict]:
         rows[:, channels.index(f"{gear}_angle_rad")] = np.mod(theta, 2 * math.pi)
         width_rad = 2 * math.pi * cfg["speed_rpm"] / 60 * cfg["tacho_pulse_width_s"]
         rows[:, channels.index(f"tacho_{gear}")] = np.mod(theta, 2 * math.pi) < width_rad
+    # the mesh phase z1 cycles per driving turn, as the model's (monitor checks the run's
+    # teeth by it: a channel of noise there was refused)
+    rows[:, channels.index("mesh_phase")] = np.mod(cfg["teeth_sun"] * theta1 / (2 * math.pi), 1.0)
     return channels, rows, cfg
 
 
