@@ -42,7 +42,9 @@ absent component is the FFT's round-off, ~1e-16 of the TSA; a part (or an amplit
 :func:`round_off_floor` of the TSA's peak is set to exactly zero, so that the indicators of a pure
 mesh tone's difference signal are NaN, not the moments of round-off (``indicators`` treats a
 signal's deviation from its mean the same way: a constant 0.1 read kurtosis 1.75 and FM4 2.36,
-an outside review).
+an outside review). The floor is the FFTs' and the mean's round-off, not the resampling's
+(docs/monitoring.md, "The indicators": a tone resampled between samples, or far into a run, keeps
+a residue above it).
 """
 
 from __future__ import annotations
