@@ -469,7 +469,7 @@ def test_a_recorded_run_up_carries_its_profile_and_plots_a_spectrogram(tmp_path,
                  "--set", "speed_profile_duration_s=1.5"]) == 0
     config = read_info(out).config
     assert config["speed_profile"] == "ramp" and config["speed_profile_end_rpm"] == 1500.0
-    for extra in ([], ["--segment", "2048"], ["--orders", "--revolutions", "4"]):
+    for extra in ([], ["--segment", "2048"], ["--orders"], ["--orders", "--revolutions", "4"]):
         png = tmp_path / f"s{len(extra)}.png"
         assert main(["plot", str(out), "--spectrogram", "housing_acceleration_m_s2",
                      "--out", str(png), *extra]) == 0
@@ -481,7 +481,7 @@ def test_a_recorded_run_up_carries_its_profile_and_plots_a_spectrogram(tmp_path,
 
 SAMPLES = "2501"
 """Samples of a 0.5 s run at 5 kHz (:data:`SETS`), both ends included."""
-WHOLE = r"\(the whole revolutions in the signal\)"
+WHOLE = r"\(the run's whole revolutions\)"
 
 
 @pytest.mark.parametrize(("extra", "said"), [
@@ -489,9 +489,9 @@ WHOLE = r"\(the whole revolutions in the signal\)"
                                  f"4 ≤ --segment ≤ {SAMPLES} \\(the run's samples\\)"),
     (["--segment", "0"], f"'--segment' = 0 is not allowed: an integer, 4 ≤ --segment ≤ {SAMPLES}"),
     (["--orders", "--revolutions", "0"], "'--revolutions' = 0 is not allowed: an integer, "
-                                         f"1 ≤ revolutions ≤ [67] {WHOLE}"),
+                                         f"1 ≤ --revolutions ≤ [67] {WHOLE}"),
     (["--orders", "--revolutions", "8"], "'--revolutions' = 8 is not allowed: an integer, "
-                                         f"1 ≤ revolutions ≤ [67] {WHOLE}"),
+                                         f"1 ≤ --revolutions ≤ [67] {WHOLE}"),
     (["--orders", "--segment", "2048"], "an order map \\(--orders\\) takes --revolutions"),
     (["--revolutions", "4"], "give --orders too"),
     (["--segment", "4096"], "plot: error: --segment is an option of --spectrogram CHANNEL"),
@@ -511,6 +511,21 @@ def test_a_spectrograms_length_the_run_cannot_give_is_refused_naming_the_option(
         "--spectrogram", "housing_acceleration_m_s2"]
     assert main(["plot", str(out), *spectrogram, "--out", str(png), *extra]) == 2
     assert re.search(said, capsys.readouterr().err) and not png.exists()
+
+
+@pytest.mark.parametrize(("extra", "said"), [
+    ([], "the recording holds 3 samples: a spectrogram needs at least 4"),
+    (["--orders"], "the recording holds no whole revolution of the driving shaft"),
+])
+def test_a_run_too_short_for_any_spectrogram_says_so(tmp_path, capsys, extra, said):
+    """Not a range with no value in it ('4 ≤ --segment ≤ 3', '1 ≤ revolutions ≤ 0': a
+    review): 0.4 ms at 5 kHz is 3 samples, a fraction of a revolution."""
+    out = tmp_path / "run.mcap"
+    assert main(["record", "--duration", "0.0004", "--out", str(out), *SETS]) == 0
+    png = tmp_path / "s.png"
+    assert main(["plot", str(out), "--spectrogram", "housing_acceleration_m_s2",
+                 "--out", str(png), *extra]) == 2
+    assert said in capsys.readouterr().err and not png.exists()
 
 
 def test_an_order_map_of_a_run_without_the_shaft_angle_says_what_it_lacks(tmp_path, capsys):

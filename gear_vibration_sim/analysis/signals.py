@@ -304,6 +304,18 @@ def spectrogram(x: np.ndarray, fs: float, *, segment: int = 1024, overlap: float
     return Spectrogram(t0 + sft.t(len(x), first, last), sft.f, amplitude)
 
 
+def order_revolutions(angle_rad: np.ndarray) -> tuple[int, int]:
+    """(first, count): the whole revolutions of an unwrapped, increasing shaft angle (rad, one
+    per sample) that :func:`order_spectrogram` resamples: those with
+    ``monitoring.tsa.MARGIN_SAMPLES`` samples beyond them at both ends.
+    """
+    from gear_vibration_sim.monitoring import tsa  # imported here, as in order_spectrogram
+
+    inner = np.asarray(angle_rad, dtype=float)[tsa.MARGIN_SAMPLES:len(angle_rad)
+                                               - tsa.MARGIN_SAMPLES]
+    return tsa.complete_revolutions(inner) if inner.size >= 2 else (0, 0)
+
+
 def order_spectrogram(time_s: np.ndarray, x: np.ndarray, angle_rad: np.ndarray, *,
                       revolutions: int = 8, overlap: float = 0.75,
                       points: int | None = None) -> Spectrogram:
@@ -332,8 +344,7 @@ def order_spectrogram(time_s: np.ndarray, x: np.ndarray, angle_rad: np.ndarray, 
                              f"{np.shape(x)}, at least 2")
     if points is None:
         points = tsa.points_per_revolution(2 * np.pi / float(np.min(np.diff(angle))))
-    inner = angle[tsa.MARGIN_SAMPLES:len(angle) - tsa.MARGIN_SAMPLES]
-    first, count = tsa.complete_revolutions(inner) if inner.size >= 2 else (0, 0)
+    first, count = order_revolutions(angle)
     if not (isinstance(revolutions, (int, np.integer)) and 1 <= revolutions <= count):
         raise ParameterError("revolutions", revolutions, f"an integer, 1 ≤ revolutions ≤ "
                              f"{count} (the whole revolutions in the signal)")

@@ -106,7 +106,11 @@ def spectrogram_of(channels: list[str], rows: np.ndarray, channel: str, orders: 
     the option (``--segment``, ``--revolutions``, ``--orders``).
     """
     from gear_vibration_sim import plots
-    from gear_vibration_sim.analysis.signals import order_spectrogram, spectrogram
+    from gear_vibration_sim.analysis.signals import (
+        order_revolutions,
+        order_spectrogram,
+        spectrogram,
+    )
 
     if channel not in channels or channel == "time_s":
         raise ParameterError("--spectrogram", channel,
@@ -127,16 +131,21 @@ def spectrogram_of(channels: list[str], rows: np.ndarray, channel: str, orders: 
             raise GearVibrationError(f"--orders needs the channel driving_angle_rad, which the "
                                      f"recording lacks (its channels: {', '.join(channels[1:])})")
         angle = np.unwrap(rows[:, channels.index("driving_angle_rad")])
-        try:
-            spec = order_spectrogram(time_s, x, angle, revolutions=per_spectrum)
-        except ParameterError as exc:
-            if exc.name != "revolutions":
-                raise
-            raise ParameterError("--revolutions", per_spectrum, exc.allowed) from None
+        whole = order_revolutions(angle)[1]
+        if whole < 1:
+            raise GearVibrationError("the recording holds no whole revolution of the driving "
+                                     "shaft: no order map")
+        if not 1 <= per_spectrum <= whole:
+            raise ParameterError("--revolutions", per_spectrum, f"an integer, 1 ≤ --revolutions "
+                                 f"≤ {whole} (the run's whole revolutions)")
+        spec = order_spectrogram(time_s, x, angle, revolutions=per_spectrum)
         if teeth is not None:
             lines[f"mesh order {teeth}"] = (spec.time, np.full(len(spec.time), float(teeth)))
         ylabel = "order of the driving shaft"
     else:
+        if len(x) < 4:
+            raise GearVibrationError(f"the recording holds {len(x)} samples: a spectrogram "
+                                     "needs at least 4")
         if not 4 <= per_spectrum <= len(x):
             raise ParameterError("--segment", per_spectrum, f"an integer, 4 ≤ --segment ≤ "
                                  f"{len(x)} (the run's samples)")
