@@ -148,16 +148,21 @@ def test_an_option_typed_beats_the_params_file_and_set_beats_both(tmp_path):
     assert config_from_args(args, model="torsional")["model"] == "gear-bearing"
 
 
-@pytest.mark.parametrize("argv", [["info", "x.mcap", "--out", "y.csv"],
-                                  ["simulate", "--duration", "1", "--out", "a.csv", "--bogus"]])
-def test_an_unknown_option_is_told_by_the_command_it_follows(capsys, argv):
-    """Exit 2 with the command's usage and name (a new user's pass: the top-level usage and
-    'gear-vibration-sim: error' were printed, naming no command)."""
+@pytest.mark.parametrize(("argv", "told"), [
+    (["info", "x.mcap", "--out", "y.csv"], "info"),
+    (["simulate", "--duration", "1", "--out", "a.csv", "--bogus"], "simulate"),
+    (["--bogus=3", "simulate", "--duration", "1", "--out", "a.csv"], None),
+])
+def test_an_unknown_option_is_told_by_the_part_it_stands_in(capsys, argv, told):
+    """Exit 2 with the usage and name of the command an unknown option follows (a new user's
+    pass: the top-level usage and 'gear-vibration-sim: error' were printed, naming no
+    command), of the tool itself for one before the command (a review)."""
     from gear_vibration_sim.cli import main
 
     with pytest.raises(SystemExit) as stop:
         main(argv)
     err = capsys.readouterr().err
+    prog = "gear-vibration-sim" + (f" {told}" if told else "")
     assert stop.value.code == 2
-    assert err.startswith(f"usage: gear-vibration-sim {argv[0]} ")
-    assert f"gear-vibration-sim {argv[0]}: error: unrecognized arguments: " in err
+    assert err.startswith(f"usage: {prog} ")
+    assert f"{prog}: error: unrecognized arguments: " in err

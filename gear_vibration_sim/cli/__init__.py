@@ -93,8 +93,11 @@ def main(argv: list[str] | None = None) -> int:
         print("gear-vibration-sim: interrupted", file=sys.stderr)
         return 128 + signal.SIGINT
     args, unknown = parser.parse_known_args(argv)
-    if unknown:     # told by the command's parser: its usage, its name (exits 2)
-        args.command_parser.error(f"unrecognized arguments: {' '.join(unknown)}")
+    if unknown:     # told by the parser of the part they stand in: usage, name (exits 2)
+        given = sys.argv[1:] if argv is None else argv
+        before = given[:given.index(args.command)] if args.command in given else []
+        told = parser if any(u in before for u in unknown) else args.command_parser
+        told.error(f"unrecognized arguments: {' '.join(unknown)}")
     in_main = threading.current_thread() is threading.main_thread()
     previous = _catch_stopping_signals() if in_main else {}
     try:
