@@ -73,17 +73,32 @@ def test_a_link_keeps_pointing_at_its_target_and_a_fifo_stays_a_fifo(tmp_path):
                                                           "to_fifo.csv"]
 
 
+@pytest.mark.parametrize("in_the_way", ["file", "link loop"])
 @pytest.mark.parametrize("below", [(), ("b", "c")])
-def test_an_output_that_cannot_be_made_names_the_path_given_and_the_file_in_its_way(
-        tmp_path, below):
-    (tmp_path / "afile").write_text("")
-    wanted = tmp_path.joinpath("afile", *below, "x.csv")
+def test_an_output_that_cannot_be_made_names_the_path_given_and_what_is_in_its_way(
+        tmp_path, below, in_the_way):
+    blocker = tmp_path / "afile"
+    if in_the_way == "file":
+        blocker.write_text("")
+    else:
+        blocker.symlink_to(blocker)
+    wanted = blocker.joinpath(*below, "x.csv")
     with pytest.raises(NotADirectoryError) as caught, atomic_output(wanted):
         pass
     assert caught.value.filename == str(wanted)
-    assert f"cannot write the output: {tmp_path / 'afile'} is a file, not a folder" in str(
-        caught.value)
-    assert (tmp_path / "afile").read_text() == ""
+    assert f"cannot write the output: {blocker} is not a folder" in str(caught.value)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+
+
+@pytest.mark.skipif(not os.path.isdir("/sys/kernel"), reason="needs Linux's sysfs")
+def test_an_output_the_system_refuses_is_told_its_reason_and_the_path_given():
+    """sysfs takes no new file, even from root (where a folder's mode would not stop it)."""
+    wanted = "/sys/out.csv"
+    with pytest.raises(OSError) as caught, atomic_output(wanted):
+        pass
+    assert caught.value.filename == wanted
+    assert "cannot write the output: " in str(caught.value)
+    assert not os.path.lexists(wanted)
 
 
 def test_progress_bar_writes_to_the_stream_of_its_time(capsys):
