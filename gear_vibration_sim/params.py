@@ -102,7 +102,10 @@ class Param:
                     raise ParameterError(self.name, value, self.allowed())
                 value = int(value)
         else:
-            value = float(value)
+            try:
+                value = float(value)
+            except OverflowError:       # an integer beyond any double (10**400)
+                raise ParameterError(self.name, value, self.allowed()) from None
             if not math.isfinite(value):
                 raise ParameterError(self.name, value, self.allowed())
         if self.zero_or and value == 0:

@@ -84,6 +84,10 @@ def test_assignment_parsing():
     ("internal_steps_per_sample=2.5", "an integer, 1 ≤ internal_steps_per_sample ≤ 1000"),
     ("housing_mode_gains=1,2,3", "a non-empty list of numbers [a, b, ...], each a finite "
                                  "number, -1000 ≤ housing_mode_gains ≤ 1000 1/kg"),
+    # an integer beyond any double raised OverflowError, a traceback (a review)
+    ("speed_rpm=1" + "0" * 400, "a finite number, 1 ≤ speed_rpm ≤ 20000 rpm"),
+    ("housing_mode_gains=[1, 1" + "0" * 400 + "]", "a non-empty list of numbers [a, b, ...], "
+     "each a finite number, -1000 ≤ housing_mode_gains ≤ 1000 1/kg"),
 ])
 def test_an_assignment_of_the_wrong_type_is_told_the_range_too(text, allowed):
     """The type is checked as the value is read, its range later with the whole
