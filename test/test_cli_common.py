@@ -73,15 +73,16 @@ def test_a_link_keeps_pointing_at_its_target_and_a_fifo_stays_a_fifo(tmp_path):
                                                           "to_fifo.csv"]
 
 
-@pytest.mark.parametrize("in_the_way", ["file", "link loop"])
-@pytest.mark.parametrize("below", [(), ("b", "c")])
+@pytest.mark.parametrize("in_the_way", ["file", "broken link", "link loop"])
+@pytest.mark.parametrize("below", [(), ("b", "c"), ("..",)])
 def test_an_output_that_cannot_be_made_names_the_path_given_and_what_is_in_its_way(
         tmp_path, below, in_the_way):
+    """What the system refuses to open ("afile/../x.csv" too, which realpath resolves)."""
     blocker = tmp_path / "afile"
     if in_the_way == "file":
         blocker.write_text("")
     else:
-        blocker.symlink_to(blocker)
+        blocker.symlink_to(tmp_path / "nowhere" if in_the_way == "broken link" else blocker)
     wanted = blocker.joinpath(*below, "x.csv")
     with pytest.raises(NotADirectoryError) as caught, atomic_output(wanted):
         pass

@@ -57,8 +57,9 @@ def atomic_output(path: str | Path) -> Iterator[Path]:
     refused at once (``IsADirectoryError``), before any work: the rename would fail only at the
     end, after an output nested in the block (a plot beside a table) was renamed. Missing
     folders of ``path`` are made, and removed again if the block fails; one that is there and
-    no folder (a file, a link loop) is refused naming it (``NotADirectoryError``). An output
-    that cannot be made raises the ``OSError`` naming ``path`` as given.
+    no folder (a file, a broken link, a link loop) is refused naming it
+    (``NotADirectoryError``). An output that cannot be made raises the ``OSError`` naming
+    ``path`` as given.
     """
     path = Path(path)
     if path.is_dir():
@@ -66,13 +67,13 @@ def atomic_output(path: str | Path) -> Iterator[Path]:
     if path.exists() and not path.is_file():      # both follow links, as writing does
         yield path
         return
+    for above in path.parents[::-1][1:]:   # as the system walks it, "afile/../x.csv" too
+        if os.path.lexists(above) and not above.is_dir():   # a file, a broken link, a loop:
+            # mkdir said "File exists" naming neither, realpath skipped "afile/.." (a review)
+            raise NotADirectoryError(errno.ENOTDIR, f"cannot write the output: {above} is not "
+                                     "a folder", str(path))
     target = Path(os.path.realpath(path))
-    made = [d for d in (target.parent, *target.parent.parents) if not os.path.lexists(d)]
-    above = made[-1].parent if made else target.parent     # the nearest that is there
-    if not above.is_dir():      # a file, a broken link, a link loop: mkdir would say "File
-        # exists", naming neither (a review)
-        raise NotADirectoryError(errno.ENOTDIR, f"cannot write the output: {above} is not a "
-                                 "folder", str(path))
+    made = [d for d in (target.parent, *target.parent.parents) if not d.exists()]
     try:
         try:
             target.parent.mkdir(parents=True, exist_ok=True)
