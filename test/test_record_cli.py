@@ -482,35 +482,45 @@ def test_a_recorded_run_up_carries_its_profile_and_plots_a_spectrogram(tmp_path,
 SAMPLES = "2501"
 """Samples of a 0.5 s run at 5 kHz (:data:`SETS`), both ends included."""
 WHOLE = r"\(the run's whole revolutions\)"
+SPECTROGRAM = ["--spectrogram", "housing_acceleration_m_s2"]
 
 
-@pytest.mark.parametrize(("extra", "said"), [
-    (["--segment", "100000000"], "'--segment' = 100000000 is not allowed: an integer, "
-                                 f"4 ≤ --segment ≤ {SAMPLES} \\(the run's samples\\)"),
-    (["--segment", "0"], f"'--segment' = 0 is not allowed: an integer, 4 ≤ --segment ≤ {SAMPLES}"),
-    (["--orders", "--revolutions", "0"], "'--revolutions' = 0 is not allowed: an integer, "
-                                         f"1 ≤ --revolutions ≤ [67] {WHOLE}"),
-    (["--orders", "--revolutions", "8"], "'--revolutions' = 8 is not allowed: an integer, "
-                                         f"1 ≤ --revolutions ≤ [67] {WHOLE}"),
-    (["--orders", "--segment", "2048"], "an order map \\(--orders\\) takes --revolutions"),
-    (["--revolutions", "4"], "give --orders too"),
+def refused_plot(tmp_path: Path, capsys, duration_s: str, plot_args: list[str],
+                 record_args: tuple[str, ...] = ()) -> str:
+    """stderr of ``plot`` with ``plot_args`` on a run recorded for ``duration_s`` (with
+    :data:`SETS` and ``record_args``), which must exit 2 writing no PNG."""
+    out = tmp_path / "run.mcap"
+    assert main(["record", "--duration", duration_s, "--out", str(out), *SETS,
+                 *record_args]) == 0
+    png = tmp_path / "s.png"
+    assert main(["plot", str(out), "--out", str(png), *plot_args]) == 2
+    assert not png.exists()
+    return capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("plot_args", "said"), [
+    ([*SPECTROGRAM, "--segment", "100000000"], "'--segment' = 100000000 is not allowed: an "
+     f"integer, 4 ≤ --segment ≤ {SAMPLES} \\(the run's samples\\)"),
+    ([*SPECTROGRAM, "--segment", "0"], "'--segment' = 0 is not allowed: an integer, "
+     f"4 ≤ --segment ≤ {SAMPLES}"),
+    ([*SPECTROGRAM, "--orders", "--revolutions", "0"], "'--revolutions' = 0 is not allowed: "
+     f"an integer, 1 ≤ --revolutions ≤ [67] {WHOLE}"),
+    ([*SPECTROGRAM, "--orders", "--revolutions", "8"], "'--revolutions' = 8 is not allowed: "
+     f"an integer, 1 ≤ --revolutions ≤ [67] {WHOLE}"),
+    ([*SPECTROGRAM, "--orders", "--segment", "2048"],
+     "an order map \\(--orders\\) takes --revolutions"),
+    ([*SPECTROGRAM, "--revolutions", "4"], "give --orders too"),
     (["--segment", "4096"], "plot: error: --segment is an option of --spectrogram CHANNEL"),
 ])
 def test_a_spectrograms_length_the_run_cannot_give_is_refused_naming_the_option(
-        tmp_path, capsys, extra, said):
+        tmp_path, capsys, plot_args, said):
     """``plot --spectrogram``'s samples (``--segment``) or revolutions (``--orders
     --revolutions``) per spectrum beyond the run's, or the option of the other map, exit 2
     naming the option the user typed (a new user's pass: the core's 'x' and 'revolutions'
     were named, and ``--orders --segment 100`` drew 1 revolution per spectrum unsaid). The
     run turns 7.5 times (0.5 s at 900 rpm); the order map takes the whole revolutions
     within the resampling's margin samples at both ends."""
-    out = tmp_path / "run.mcap"
-    assert main(["record", "--duration", "0.5", "--out", str(out), *SETS]) == 0
-    png = tmp_path / "s.png"
-    spectrogram = [] if extra[0] == "--segment" and extra[1] == "4096" else [
-        "--spectrogram", "housing_acceleration_m_s2"]
-    assert main(["plot", str(out), *spectrogram, "--out", str(png), *extra]) == 2
-    assert re.search(said, capsys.readouterr().err) and not png.exists()
+    assert re.search(said, refused_plot(tmp_path, capsys, "0.5", plot_args))
 
 
 @pytest.mark.parametrize(("extra", "said"), [
@@ -520,21 +530,11 @@ def test_a_spectrograms_length_the_run_cannot_give_is_refused_naming_the_option(
 def test_a_run_too_short_for_any_spectrogram_says_so(tmp_path, capsys, extra, said):
     """Not a range with no value in it ('4 ≤ --segment ≤ 3', '1 ≤ revolutions ≤ 0': a
     review): 0.4 ms at 5 kHz is 3 samples, a fraction of a revolution."""
-    out = tmp_path / "run.mcap"
-    assert main(["record", "--duration", "0.0004", "--out", str(out), *SETS]) == 0
-    png = tmp_path / "s.png"
-    assert main(["plot", str(out), "--spectrogram", "housing_acceleration_m_s2",
-                 "--out", str(png), *extra]) == 2
-    assert said in capsys.readouterr().err and not png.exists()
+    assert said in refused_plot(tmp_path, capsys, "0.0004", [*SPECTROGRAM, *extra])
 
 
 def test_an_order_map_of_a_run_without_the_shaft_angle_says_what_it_lacks(tmp_path, capsys):
-    out = tmp_path / "run.mcap"
-    assert main(["record", "--duration", "0.2", "--out", str(out), *SETS,
-                 "--set", "channels=housing_acceleration_m_s2"]) == 0
-    png = tmp_path / "s.png"
-    assert main(["plot", str(out), "--spectrogram", "housing_acceleration_m_s2", "--orders",
-                 "--out", str(png)]) == 2
+    err = refused_plot(tmp_path, capsys, "0.2", [*SPECTROGRAM, "--orders"],
+                       ("--set", "channels=housing_acceleration_m_s2"))
     assert ("--orders needs the channel driving_angle_rad, which the recording lacks (its "
-            "channels: housing_acceleration_m_s2)") in capsys.readouterr().err
-    assert not png.exists()
+            "channels: housing_acceleration_m_s2)") in err
