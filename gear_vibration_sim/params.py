@@ -662,23 +662,22 @@ def read_params_file(path: str | Path, option: str = "--params", kind: str = _PA
     comments) or is not a mapping. ``kind`` says what the file must be and ``example`` what an
     empty one should hold, for a YAML file of another kind (a fleet file).
     """
-    allowed = kind
     try:
         with open(path, encoding="utf-8") as f:
             doc = load_yaml_text(f)
     except OSError as exc:
-        raise ParameterError(option, str(path), f"{allowed} ({exc})") from None
+        raise ParameterError(option, str(path), f"{kind} ({exc})") from None
     except yaml.YAMLError as exc:
         where = getattr(exc, "problem_mark", None)
         at = f" at line {where.line + 1}, column {where.column + 1}" if where else ""
         problem = getattr(exc, "problem", None) or str(exc)
-        raise ParameterError(option, str(path), f"{allowed}; the file does not parse as YAML: "
+        raise ParameterError(option, str(path), f"{kind}; the file does not parse as YAML: "
                              f"{problem}{at}") from None
     if doc is None:
-        raise ParameterError(option, str(path), f"{allowed}; the file is empty (or only "
+        raise ParameterError(option, str(path), f"{kind}; the file is empty (or only "
                              f"comments): write {example}")
     if not isinstance(doc, dict):
-        raise ParameterError(option, str(path), allowed)
+        raise ParameterError(option, str(path), kind)
     return doc
 
 
